@@ -1,0 +1,1 @@
+"""Sub-commands of the ``drake-runner`` CLI, one module each."""

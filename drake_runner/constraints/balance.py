@@ -1,0 +1,86 @@
+"""Dynamic balance and ground contact forces: the ZMP (centre of pressure) inside the support
+polygon, unilateral contact with a friction cone during support, and zero ground wrench in flight.
+
+The ZMP condition is written in centre-of-pressure form, multiplied through by the vertical force
+F_z: for each support-polygon edge from p_a to p_b (counter-clockwise seen from above) with inward
+normal n, n·(z·F_z − p_a·F_z) ≥ 0, where z·F_z = (−M_Oy, M_Ox) from the ground wrench about the
+origin. That is linear in the wrench, exact, and defined even where F_z → 0 (toe-off).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_runner.constraints.base import GridConstraint, LinearGridConstraint
+from drake_runner.constraints.selection import Row, selection_constraint
+from drake_runner.dynamics.whole_body import SampleLayout
+
+
+def zmp_in_polygon(layout: SampleLayout, polygons_W: dict[int, np.ndarray],
+                   body_weight_N: float) -> LinearGridConstraint:
+    """ZMP inside ``polygons_W[k]`` (vertices (n, 2), ground plane, counter-clockwise) at sample k.
+    Rows are scaled to body weights × metres."""
+    F, M = layout.slices["grf_force_W"], layout.slices["grf_moment_O_W"]
+    A, b, lo, hi, labels = {}, {}, {}, {}, {}
+    for k, poly in polygons_W.items():
+        poly = np.asarray(poly, float)
+        rows = []
+        for a in range(len(poly)):
+            p_a, p_b = poly[a], poly[(a + 1) % len(poly)]
+            edge = p_b - p_a
+            n = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+            row = np.zeros(layout.size)
+            # n·(zF − p_a F_z) with zF = (−M_Oy, M_Ox)
+            row[M.start + 1] = -n[0]
+            row[M.start + 0] = n[1]
+            row[F.start + 2] = -(n @ p_a)
+            rows.append(row)
+        A[k] = np.array(rows)
+        b[k] = np.zeros(len(rows))
+        lo[k] = np.zeros(len(rows))
+        hi[k] = np.full(len(rows), np.inf)
+        labels[k] = [f"ZMP inside support edge {a}" for a in range(len(rows))]
+    return LinearGridConstraint("ZMP in support region", sorted(polygons_W), A, b, lo, hi, labels,
+                                scale=1.0 / body_weight_N)
+
+
+def zero_wrench_in_flight(layout: SampleLayout, samples, body_weight_N: float,
+                          body_length_m: float) -> LinearGridConstraint:
+    """No ground, so the virtual branch carries nothing: all six base residuals vanish.
+    Forces are scaled by body weight, moments by body weight × ``body_length_m``."""
+    base = layout.slices["base_residual"]
+    names = ["force x", "force y", "force z", "moment yaw", "moment pitch", "moment roll"]
+    weights = [1.0] * 3 + [1.0 / body_length_m] * 3
+    rows = {int(k): [Row(base.start + i, 0.0, 0.0, f"flight wrench {n}", w)
+                     for i, (n, w) in enumerate(zip(names, weights))] for k in samples}
+    return selection_constraint("zero ground wrench in flight", layout.size, rows,
+                                scale=1.0 / body_weight_N)
+
+
+class FrictionCone(GridConstraint):
+    """Unilateral contact and Coulomb friction on the resultant ground reaction, in body weights:
+    f_z ≥ 0 and μ²·f_z² − f_x² − f_y² ≥ 0 with f = F/(m g)."""
+
+    def __init__(self, layout: SampleLayout, samples, mu: float, body_weight_N: float):
+        super().__init__("unilateral contact and friction cone", samples)
+        self.F = layout.slices["grf_force_W"]
+        self.size = layout.size
+        self.mu = mu
+        self.s = 1.0 / body_weight_N
+
+    def value(self, k, y):
+        fx, fy, fz = self.s * y[self.F]
+        return np.array([fz, self.mu ** 2 * fz ** 2 - fx ** 2 - fy ** 2])
+
+    def dvalue_dy(self, k, y):
+        fx, fy, fz = self.s * y[self.F]
+        d = np.zeros((2, self.size))
+        d[0, self.F.start + 2] = self.s
+        d[1, self.F.start:self.F.stop] = self.s * np.array([-2 * fx, -2 * fy, 2 * self.mu ** 2 * fz])
+        return d
+
+    def bounds(self, k):
+        return np.zeros(2), np.full(2, np.inf)
+
+    def labels(self, k):
+        return ["vertical ground reaction >= 0", f"friction cone mu={self.mu}"]

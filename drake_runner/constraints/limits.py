@@ -1,0 +1,21 @@
+"""Joint torque limits at every grid sample (thesis Eq 7.19, Table 7.5). Joint angle limits are
+bounds on the control points (exact by the B-spline convex-hull property; see ``problem``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_runner.constraints.selection import Row, selection_constraint
+from drake_runner.dynamics.whole_body import SampleLayout
+
+TORQUE_SCALE_NM = 100.0  # rows are in units of 100 N·m for the solver
+
+
+def torque_limits(layout: SampleLayout, model, samples):
+    """τ_lower ≤ τ(t_k) ≤ τ_upper for every body joint with a finite, non-zero limit."""
+    tau = layout.slices["tau"]
+    joints = [j for j in range(len(model.tau_lower))
+              if model.tau_upper[j] > model.tau_lower[j] and np.isfinite(model.tau_upper[j])]
+    rows = {int(k): [Row(tau.start + j, model.tau_lower[j], model.tau_upper[j],
+                         f"{model.joint_names[j]} torque") for j in joints] for k in samples}
+    return selection_constraint("joint torque limits", layout.size, rows, scale=1.0 / TORQUE_SCALE_NM)

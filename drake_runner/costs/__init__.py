@@ -1,0 +1,1 @@
+"""Performance measures (goals) of the predictive-dynamics problem, one small unit each."""

@@ -1,0 +1,179 @@
+"""Whole-body inverse dynamics with the ground reaction from the floating-base residual.
+
+The two-step algorithm of the walking paper (Eqs 14-21) and thesis Eq 7.7c, on a Drake
+``MultibodyPlant`` whose floating base is the virtual branch ``base_x, base_y, base_z`` (prismatic
+along world x, y, z) then ``base_yaw, base_pitch, base_roll`` (revolute, intrinsic z-y-x) at the
+pelvis origin P, so q̇ = v and the first six generalized forces are that branch's wrench:
+
+1. τ₀ = ID(q, v, v̇) with gravity and external loads but no ground reaction. Its base rows give the
+   force F_W (world axes) and, through the yaw/pitch/roll axes, the moment M_P about P. That wrench,
+   moved to the world origin O (M_O = M_P + p_WP × F_W), is the ground reaction the motion needs.
+2. The ground reaction is applied to the supporting foot as the same spatial force about O, which
+   equals F_W at the zero-moment point plus a vertical (yaw) moment, and the joint torques are
+   τ = τ₀ − J_Bᵀ·W; the base rows of τ vanish identically. In flight there is no ground: τ = τ₀ and
+   the base residual itself must vanish (a constraint of the problem, not a property of this code).
+
+A plant without the virtual branch (a fixed-base mechanism such as the chapter-6 pendulum) has no
+ground reaction: its wrench channels are zero and τ = τ₀.
+
+Every quantity is computed by one code path for ``float`` and ``AutoDiffXd``, so derivatives are
+exact. Results are packed into one vector per sample whose layout is ``SampleLayout``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.multibody.math import SpatialForce_
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces_
+
+from drake_runner.dynamics.loads import PointLoad
+
+BASE_JOINT_NAMES = ("base_x", "base_y", "base_z", "base_yaw", "base_pitch", "base_roll")
+
+
+@dataclass(frozen=True)
+class TrackedPoint:
+    """A point Q fixed to body ``body_name`` at ``p_BQ`` (metres, body frame) whose world position
+    and velocity are reported (foot contact points, wrists, hips, ...)."""
+
+    name: str
+    body_name: str
+    p_BQ: np.ndarray
+
+
+class SampleLayout:
+    """Named slices of the per-sample result vector.
+
+    Channels: ``tau`` (nv, N·m or N: joint torques with the ground reaction applied),
+    ``base_residual`` (6: τ₀'s base rows), ``grf_force_W`` (3, N), ``grf_moment_O_W`` (3, N·m, about
+    the world origin), ``p_WQ`` and ``v_WQ`` (3 per tracked point, m and m/s, point-major),
+    ``p_WCm`` (3, whole-body centre of mass, m)."""
+
+    def __init__(self, num_velocities: int, point_names: list[str]):
+        self.point_names = list(point_names)
+        sizes = [("tau", num_velocities), ("base_residual", 6), ("grf_force_W", 3),
+                 ("grf_moment_O_W", 3), ("p_WQ", 3 * len(point_names)),
+                 ("v_WQ", 3 * len(point_names)), ("p_WCm", 3)]
+        self.slices: dict[str, slice] = {}
+        start = 0
+        for name, size in sizes:
+            self.slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    def point_rows(self, channel: str, point: str) -> slice:
+        """Rows of the x, y, z components of ``point`` in channel ``p_WQ`` or ``v_WQ``."""
+        start = self.slices[channel].start + 3 * self.point_names.index(point)
+        return slice(start, start + 3)
+
+
+def has_floating_base(plant: MultibodyPlant) -> bool:
+    """True when the plant carries the virtual branch ``BASE_JOINT_NAMES``."""
+    return plant.HasJointNamed(BASE_JOINT_NAMES[0])
+
+
+def _solve3(A, b):
+    """x with A·x = b for a 3×3 A, by Cramer's rule (works on object arrays of AutoDiffXd)."""
+    def det(m):
+        return (m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
+                - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+                + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]))
+    d = det(A)
+    x = []
+    for i in range(3):
+        Ai = A.copy()
+        Ai[:, i] = b
+        x.append(det(Ai) / d)
+    return np.array(x)
+
+
+class _ScalarModel:
+    """The plant, a context and the looked-up elements for one scalar type."""
+
+    def __init__(self, plant, loads: list[PointLoad], points: list[TrackedPoint], scalar):
+        self.plant = plant
+        self.context = plant.CreateDefaultContext()
+        self.scalar = scalar
+        self.rotation_joints = ([plant.GetJointByName(n) for n in BASE_JOINT_NAMES[3:]]
+                                if has_floating_base(plant) else [])
+        self.world = plant.world_frame()
+        self.loads = [(plant.GetBodyByName(l.body_name), l) for l in loads]
+        self.points = [(plant.GetBodyByName(p.body_name), np.asarray(p.p_BQ, float)) for p in points]
+
+
+class WholeBodyDynamics:
+    """Two-step ground-reaction inverse dynamics of a floating-base plant (float and AutoDiffXd)."""
+
+    def __init__(self, plant: MultibodyPlant, loads: list[PointLoad], points: list[TrackedPoint]):
+        if has_floating_base(plant):
+            starts = [plant.GetJointByName(n).position_start() for n in BASE_JOINT_NAMES]
+            if starts != list(range(6)):
+                raise ValueError(f"base joints {BASE_JOINT_NAMES} must be q[0:6] in order, found {starts}")
+        self.plant = plant
+        self.loads = list(loads)
+        self.points = list(points)
+        self.layout = SampleLayout(plant.num_velocities(), [p.name for p in points])
+        self._models = {float: _ScalarModel(plant, loads, points, float),
+                        AutoDiffXd: _ScalarModel(plant.ToAutoDiffXd(), loads, points, AutoDiffXd)}
+
+    def evaluate(self, q, v, vdot, support_body: str | None):
+        """The packed per-sample vector (``self.layout``) at state (q, v) and accelerations v̇.
+
+        ``support_body`` receives the ground reaction; ``None`` means flight (no ground reaction).
+        Arrays of AutoDiffXd give AutoDiffXd results with the same derivative directions."""
+        scalar = AutoDiffXd if np.asarray(q).dtype == object else float
+        m = self._models[scalar]
+        plant, context = m.plant, m.context
+        plant.SetPositions(context, q)
+        plant.SetVelocities(context, v)
+
+        forces = MultibodyForces_[scalar](plant)
+        plant.CalcForceElementsContribution(context, forces)
+        for body, load in m.loads:
+            R_WB = body.EvalPoseInWorld(context).rotation().matrix()
+            body.AddInForce(context, R_WB @ load.p_BL_m, SpatialForce_[scalar](np.zeros(3), load.f_W_N),
+                            m.world, forces)
+        tau0 = plant.CalcInverseDynamics(context, vdot, forces)
+
+        if not m.rotation_joints:  # fixed base: no ground, nothing to recover
+            zero = np.zeros(3, dtype=tau0.dtype)
+            return self._pack(m, context, tau0, np.zeros(6, dtype=tau0.dtype), zero, zero)
+
+        # Step 1: the virtual branch's wrench → required ground reaction about the world origin.
+        f_W = tau0[0:3]
+        axes = []
+        for joint in m.rotation_joints:
+            R_WJ = joint.frame_on_child().CalcRotationMatrixInWorld(context).matrix()
+            axes.append(R_WJ @ joint.revolute_axis())
+        A = np.column_stack(axes)
+        M_P = _solve3(A.T, tau0[3:6])
+        p_WP = m.rotation_joints[-1].frame_on_child().CalcPoseInWorld(context).translation()
+        M_O = M_P + np.cross(p_WP, f_W)
+
+        # Step 2: apply it to the supporting foot and recover the joint torques.
+        if support_body is None:
+            tau = tau0
+        else:
+            body = plant.GetBodyByName(support_body)
+            grf = MultibodyForces_[scalar](plant)
+            p_WBo = body.EvalPoseInWorld(context).translation()
+            body.AddInForce(context, -p_WBo, SpatialForce_[scalar](M_O, f_W), m.world, grf)
+            tau = tau0 - plant.CalcGeneralizedForces(context, grf)
+        return self._pack(m, context, tau, tau0[0:6], f_W, M_O)
+
+    @staticmethod
+    def _pack(m: _ScalarModel, context, tau, base_residual, f_W, M_O):
+        p_WQ, v_WQ = [], []
+        for body, p_BQ in m.points:
+            X_WB = body.EvalPoseInWorld(context)
+            V_WB = body.EvalSpatialVelocityInWorld(context)
+            p_BQ_W = X_WB.rotation().matrix() @ p_BQ
+            p_WQ.append(X_WB.translation() + p_BQ_W)
+            v_WQ.append(V_WB.translational() + np.cross(V_WB.rotational(), p_BQ_W))
+        p_WCm = m.plant.CalcCenterOfMassPositionInWorld(context)
+        parts = [tau, base_residual, f_W, M_O, *p_WQ, *v_WQ, p_WCm]
+        return np.concatenate([np.asarray(p).reshape(-1) for p in parts])

@@ -1,0 +1,63 @@
+"""Where a supporting foot's contact points lie on the ground, and its support regions per phase."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_runner.model.human import HumanModel
+
+PARTS = ("heel", "ball", "toe")
+SIDES = ("center", "medial", "lateral")
+
+
+def convex_hull_ccw(points_xy: np.ndarray) -> np.ndarray:
+    """Vertices of the convex hull of 2-D points, counter-clockwise seen from above (monotone chain)."""
+    pts = sorted(map(tuple, np.round(np.asarray(points_xy, float), 12)))
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and np.cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """World positions p_W[part_side] (m, z = 0) of one foot lying flat, pointing along +x."""
+
+    side: str
+    p_W: dict[str, np.ndarray]
+
+    @staticmethod
+    def from_standing(model: HumanModel, side: str, heel_center_W: np.ndarray) -> "Footprint":
+        """The foot's points in the standing pose, moved so its heel centre is at ``heel_center_W``
+        (x, y)."""
+        context = model.plant.CreateDefaultContext()
+        model.plant.SetPositions(context, model.standing_positions())
+        p = {f"{part}_{s}": model.p_WC(context, f"{side}_{part}_{s}") for part in PARTS for s in SIDES}
+        offset = np.r_[np.asarray(heel_center_W, float) - p["heel_center"][:2], 0.0]
+        return Footprint(side, {name: v + offset for name, v in p.items()})
+
+    def region(self, phase: str) -> np.ndarray:
+        """Support polygon (n, 2), counter-clockwise, for ``phase``: "strike" (rear half of the
+        foot, heel to mid-foot), "mid" (whole foot) or "toe_off" (ball to toe)."""
+        p = self.p_W
+        if phase == "strike":
+            mid = [(p[f"heel_{s}"] + p[f"ball_{s}"]) / 2 for s in ("medial", "lateral")]
+            pts = [p["heel_medial"], p["heel_lateral"], *mid]
+        elif phase == "mid":
+            pts = list(p.values())
+        elif phase == "toe_off":
+            pts = [p[f"{part}_{s}"] for part in ("ball", "toe") for s in ("medial", "lateral")]
+        else:
+            raise ValueError(f"unknown support phase {phase!r}")
+        return convex_hull_ccw(np.array(pts)[:, :2])

@@ -1,0 +1,65 @@
+"""Running step length, step time and flight time from speed (thesis §7.2.5-7.2.6,
+Bruderlin and Calvert 1996), and the even split of support into strike / mid-support / toe-off."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from drake_runner.errors import InputError
+
+MAX_FORMULA_SPEED_MPS = 400.0 / 60.0   # Eq 7.1 holds up to 400 m/min; beyond it sl is constant
+MAX_SPEED_MPS = 320.0 / 60.0 * 1.2     # only a guard: Eq 7.3b is defined up to 320 steps/min
+
+
+@dataclass(frozen=True)
+class RunningTiming:
+    speed_mps: float
+    step_length_m: float
+    step_time_s: float
+    flight_time_s: float
+
+    @property
+    def support_time_s(self) -> float:
+        return self.step_time_s - self.flight_time_s
+
+    @property
+    def step_frequency_per_min(self) -> float:
+        return 60.0 / self.step_time_s
+
+    def phase_boundaries_s(self) -> tuple[float, float, float, float]:
+        """(end of foot strike, end of mid-support, toe-off, next strike): support split in thirds."""
+        ts = self.support_time_s
+        return ts / 3.0, 2.0 * ts / 3.0, ts, self.step_time_s
+
+
+def step_length_m(speed_mps: float, body_height_m: float, level: float = 0.001) -> float:
+    """Eq 7.1: sl = 0.1394 + (0.00465 + level)·v·√(h/1.8), v in m/min, capped at 400 m/min."""
+    v_m_per_min = min(speed_mps, MAX_FORMULA_SPEED_MPS) * 60.0
+    return 0.1394 + (0.00465 + level) * v_m_per_min * (body_height_m / 1.8) ** 0.5
+
+
+def flight_time_s(step_frequency_per_min: float, level2: float = 0.0001) -> float:
+    """Eqs 7.3a (sf ≤ 180 steps/min) and 7.3b (180 < sf ≤ 320)."""
+    sf = step_frequency_per_min
+    if sf <= 180.0:
+        return -0.675e-3 - (0.15e-3 + level2) * sf + 0.542e-5 * sf ** 2
+    if sf <= 320.0:
+        return -8.925 + (0.131 + level2) * sf - 0.623e-3 * sf ** 2 + 0.979e-6 * sf ** 3
+    raise InputError(f"step frequency {sf:.1f} steps/min: Eq 7.3 is defined up to 320 steps/min")
+
+
+def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
+                   level2: float = 0.0001) -> RunningTiming:
+    if not speed_mps > 0:
+        raise InputError(f"speed_mps = {speed_mps}: must be > 0 m/s")
+    if not -0.001 <= level <= 0.001:
+        raise InputError(f"level = {level}: allowed range is -0.001 (poor) to 0.001 (skilled)")
+    if not -0.0001 <= level2 <= 0.0001:
+        raise InputError(f"level2 = {level2}: allowed range is -0.0001 (poor) to 0.0001 (skilled)")
+    sl = step_length_m(speed_mps, body_height_m, level)
+    t_step = sl / speed_mps
+    t_flight = flight_time_s(60.0 / t_step, level2)
+    if not 0.0 < t_flight < t_step:
+        raise InputError(f"speed_mps = {speed_mps}: gives flight time {t_flight:.4f} s outside "
+                         f"(0, step time {t_step:.4f} s); running needs a flight phase")
+    return RunningTiming(speed_mps, sl, t_step, t_flight)

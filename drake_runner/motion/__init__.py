@@ -1,0 +1,1 @@
+"""Motion parameterisation: B-spline joint trajectories and the time grid they are checked on."""

@@ -1,0 +1,53 @@
+"""The time grid on which path constraints and integral costs are evaluated.
+
+It contains every breakpoint (knots, phase boundaries, event instants) and ``points_per_interval``
+evenly spaced points strictly between consecutive breakpoints (walking paper §6: constraints at the
+knots and between them). Integrals use the trapezoidal rule on the same grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_runner.errors import InputError
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    times_s: np.ndarray     # (num_samples,), increasing, first 0 and last T
+    weights_s: np.ndarray   # (num_samples,), trapezoidal quadrature weights, sum = T
+
+    @staticmethod
+    def from_breakpoints(breakpoints_s, points_per_interval: int) -> "TimeGrid":
+        if points_per_interval < 0:
+            raise InputError(f"points_per_interval = {points_per_interval}: must be >= 0")
+        b = np.unique(np.round(np.asarray(breakpoints_s, dtype=float), 12))
+        times = [b[0]]
+        for t0, t1 in zip(b[:-1], b[1:]):
+            times.extend(np.linspace(t0, t1, points_per_interval + 2)[1:])
+        times = np.asarray(times)
+        dt = np.diff(times)
+        weights = np.zeros_like(times)
+        weights[:-1] += dt / 2
+        weights[1:] += dt / 2
+        return TimeGrid(times, weights)
+
+    @property
+    def num_samples(self) -> int:
+        return len(self.times_s)
+
+    def indices_in(self, t_start_s: float, t_end_s: float, *, include_start=True,
+                   include_end=True, tol=1e-9) -> np.ndarray:
+        """Sample indices with t in [t_start, t_end] (ends optionally excluded)."""
+        t = self.times_s
+        lo = t >= t_start_s - tol if include_start else t > t_start_s + tol
+        hi = t <= t_end_s + tol if include_end else t < t_end_s - tol
+        return np.flatnonzero(lo & hi)
+
+    def index_of(self, t_s: float, tol=1e-9) -> int:
+        hits = np.flatnonzero(np.abs(self.times_s - t_s) <= tol)
+        if not len(hits):
+            raise ValueError(f"t = {t_s} s is not a grid sample")
+        return int(hits[0])

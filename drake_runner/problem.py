@@ -1,0 +1,115 @@
+"""The predictive-dynamics problem (Moco's vocabulary): a B-spline motion, goals, path constraints
+on the time grid and time-independent linear constraints on the control points, assembled into a
+Drake ``MathematicalProgram``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+
+from drake_runner.constraints.base import (GridConstraint, Violation, add_grid_constraint,
+                                           add_grid_cost)
+from drake_runner.dynamics.grid_evaluator import GridEvaluator
+
+
+@dataclass(frozen=True)
+class LinearConstraint:
+    """lower ≤ A·x ≤ upper on the control-point vector x (symmetry, continuity, placement);
+    ``labels`` name the rows in violation reports."""
+
+    group: str
+    A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    labels: list[str]
+
+
+@dataclass
+class PredictionProblem:
+    evaluator: GridEvaluator
+    goals: list = field(default_factory=list)                      # objects with value_and_gradient
+    path_constraints: list[GridConstraint] = field(default_factory=list)
+    linear_constraints: list[LinearConstraint] = field(default_factory=list)
+    x_lower: np.ndarray | None = None                             # bounds on control points
+    x_upper: np.ndarray | None = None                             # (joint limits: convex hull)
+    bound_labels: list[str] | None = None
+    objective_scale: float = 1.0                                  # solver sees goals × this
+
+    @property
+    def num_variables(self) -> int:
+        return self.evaluator.num_variables
+
+    def build_program(self, with_goals: bool) -> tuple[MathematicalProgram, np.ndarray]:
+        """The program over x; ``with_goals=False`` is the seeds' first stage (constant objective)."""
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(self.num_variables, "P")
+        if self.x_lower is not None:
+            prog.AddBoundingBoxConstraint(self.x_lower, self.x_upper, x)
+        for c in self.linear_constraints:
+            prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
+        for c in self.path_constraints:
+            if len(c.samples):
+                add_grid_constraint(prog, self.evaluator, x, c)
+        if with_goals:
+            for goal in self.goals:
+                add_grid_cost(prog, self.evaluator, x, _Scaled(goal, self.objective_scale))
+        return prog, x
+
+    def objective_terms(self, x: np.ndarray) -> dict[str, float]:
+        """Each goal's value (already weighted, unscaled) at x."""
+        return {g.name: g.value_and_gradient(self.evaluator, x, False)[0] for g in self.goals}
+
+    def violations(self, x: np.ndarray, tol: float = 0.0) -> list[Violation]:
+        """Worst violation of every constraint group above ``tol``, sorted worst first."""
+        found: dict[str, Violation] = {}
+
+        def keep(v: Violation | None):
+            if v is not None and v.amount > tol and (v.group not in found or v.amount > found[v.group].amount):
+                found[v.group] = v
+
+        for c in self.path_constraints:
+            keep(c.worst_violation(self.evaluator, x))
+        for c in self.linear_constraints:
+            keep(_worst(c.group, c.A @ x, c.lower, c.upper, c.labels))
+        if self.x_lower is not None:
+            keep(_worst("joint angle limits", x, self.x_lower, self.x_upper, self.bound_labels))
+        return sorted(found.values(), key=lambda v: -v.amount)
+
+    def active_constraints(self, x: np.ndarray, tol: float = 1e-4) -> dict[str, int]:
+        """Number of inequality rows at a bound (within ``tol``) per group; equalities are not counted."""
+        counts: dict[str, int] = {}
+
+        def count(group, c, lo, hi):
+            ineq = lo < hi
+            n = int(np.sum(ineq & ((np.abs(c - lo) <= tol) | (np.abs(c - hi) <= tol))))
+            if n:
+                counts[group] = counts.get(group, 0) + n
+
+        for c in self.path_constraints:
+            if len(c.samples):
+                count(c.group, c.stacked(self.evaluator, x, False)[0], *c.stacked_bounds())
+        for c in self.linear_constraints:
+            count(c.group, c.A @ x, c.lower, c.upper)
+        if self.x_lower is not None:
+            count("joint angle limits", x, self.x_lower, self.x_upper)
+        return counts
+
+
+def _worst(group, c, lo, hi, labels) -> Violation | None:
+    if not len(c):
+        return None
+    excess = np.maximum(lo - c, c - hi)
+    i = int(np.argmax(excess))
+    return Violation(group, float(max(excess[i], 0.0)), None, labels[i] if labels else f"row {i}")
+
+
+class _Scaled:
+    def __init__(self, goal, scale):
+        self.goal, self.scale, self.name = goal, scale, goal.name
+
+    def value_and_gradient(self, evaluator, x, with_gradient):
+        f, g = self.goal.value_and_gradient(evaluator, x, with_gradient)
+        return self.scale * f, (None if g is None else self.scale * g)

@@ -1,0 +1,156 @@
+"""The seeds' two-stage solve: a feasible point under a constant objective, then the optimum from it.
+
+SNOPT by default, IPOPT selectable, both from the drake wheel. Progress (stage, evaluation count,
+objective, worst violation, elapsed) is printed at most once per ``progress_period_s``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
+
+from drake_runner.constraints.base import Violation
+from drake_runner.errors import InputError
+from drake_runner.problem import PredictionProblem
+
+SOLVERS = ("snopt", "ipopt")
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    solver: str = "snopt"
+    feasibility_tolerance: float = 1e-6
+    optimality_tolerance: float = 1e-4
+    max_iterations: int = 3000
+    stages: tuple[str, ...] = ("feasible", "optimal")
+    progress_period_s: float = 2.0
+    verbose: bool = True
+
+    def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise InputError(f"solver = {self.solver!r}: allowed values are {', '.join(SOLVERS)}")
+        for s in self.stages:
+            if s not in ("feasible", "optimal"):
+                raise InputError(f"stages contains {s!r}: allowed stages are 'feasible', 'optimal'")
+
+
+@dataclass
+class StageReport:
+    stage: str
+    success: bool
+    status: str
+    iterations: int
+    evaluations: int
+    wall_time_s: float
+    objective: float
+    max_violation: float
+
+
+@dataclass
+class SolveResult:
+    x: np.ndarray
+    converged: bool
+    stages: list[StageReport] = field(default_factory=list)
+    violations: list[Violation] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def iterations(self) -> int:
+        return sum(s.iterations for s in self.stages)
+
+
+class _Progress:
+    def __init__(self, problem: PredictionProblem, stage: str, options: SolveOptions):
+        self.problem, self.stage, self.options = problem, stage, options
+        self.t0 = time.perf_counter()
+        self.last = -np.inf
+
+    def __call__(self, x):
+        now = time.perf_counter()
+        if not self.options.verbose or now - self.last < self.options.progress_period_s:
+            return
+        self.last = now
+        v = self.problem.violations(x)
+        worst = f"{v[0].amount:.2e} ({v[0].group})" if v else "0"
+        obj = sum(self.problem.objective_terms(x).values()) if self.stage == "optimal" else 0.0
+        print(f"  [{self.stage}] eval {self.problem.evaluator.num_evaluations:5d}  "
+              f"objective {obj:12.5g}  max violation {worst}  {now - self.t0:6.1f} s",
+              file=sys.stderr, flush=True)
+
+
+def _configure(options: SolveOptions, log_path: str):
+    opts = SolverOptions()
+    if options.solver == "snopt":
+        sid = SnoptSolver().solver_id()
+        opts.SetOption(sid, "Major feasibility tolerance", options.feasibility_tolerance)
+        opts.SetOption(sid, "Major optimality tolerance", options.optimality_tolerance)
+        opts.SetOption(sid, "Major iterations limit", options.max_iterations)
+        opts.SetOption(sid, "Iterations limit", 100000)
+        opts.SetOption(sid, "Print file", log_path)
+        return SnoptSolver(), opts
+    sid = IpoptSolver().solver_id()
+    opts.SetOption(sid, "tol", options.optimality_tolerance)
+    opts.SetOption(sid, "constr_viol_tol", options.feasibility_tolerance)
+    opts.SetOption(sid, "max_iter", options.max_iterations)
+    opts.SetOption(sid, "print_level", 0)
+    opts.SetOption(sid, "output_file", log_path)
+    opts.SetOption(sid, "file_print_level", 3)
+    return IpoptSolver(), opts
+
+
+def _iterations(log_path: str, solver: str) -> int:
+    try:
+        text = open(log_path, errors="replace").read()
+    except OSError:
+        return 0
+    pattern = r"No\. of major iterations\s+(\d+)" if solver == "snopt" else r"Number of Iterations\.+:\s+(\d+)"
+    hits = re.findall(pattern, text)
+    return int(hits[-1]) if hits else 0
+
+
+def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = SolveOptions()) -> SolveResult:
+    """Run the requested stages from ``x0``; each stage starts where the previous one ended."""
+    x = np.asarray(x0, dtype=float).copy()
+    result = SolveResult(x=x, converged=False)
+    t_start = time.perf_counter()
+    evaluator = problem.evaluator
+    for stage in options.stages:
+        prog, xvars = problem.build_program(with_goals=(stage == "optimal"))
+        progress = _Progress(problem, stage, options)
+        prog.AddVisualizationCallback(progress, xvars)
+        fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
+        os.close(fd)
+        solver, opts = _configure(options, log_path)
+        evals0 = evaluator.num_evaluations
+        t0 = time.perf_counter()
+        out = solver.Solve(prog, x, opts)
+        wall = time.perf_counter() - t0
+        x = np.asarray(out.GetSolution(xvars), dtype=float)
+        details = out.get_solver_details()
+        status = (f"SNOPT info {details.info}" if options.solver == "snopt"
+                  else f"IPOPT status {details.status}")
+        violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
+        report = StageReport(stage, bool(out.is_success()), status,
+                             _iterations(log_path, options.solver),
+                             evaluator.num_evaluations - evals0, wall,
+                             sum(problem.objective_terms(x).values()),
+                             violations[0].amount if violations else 0.0)
+        os.unlink(log_path)
+        result.stages.append(report)
+        if options.verbose:
+            print(f"  [{stage}] {status}: success={report.success} iterations={report.iterations} "
+                  f"evaluations={report.evaluations} wall={wall:.1f} s objective={report.objective:.6g} "
+                  f"max violation={report.max_violation:.2e}", file=sys.stderr, flush=True)
+        result.x, result.violations = x, violations
+        if not report.success and stage == "feasible" and violations:
+            break
+    result.converged = bool(result.stages and result.stages[-1].success and not result.violations)
+    result.wall_time_s = time.perf_counter() - t_start
+    return result

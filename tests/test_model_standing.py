@@ -1,0 +1,63 @@
+"""Neutral standing pose: soles on the ground, COM over the feet, static inverse dynamics = body weight."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import MultibodyForces
+
+from drake_runner.model.human import GRAVITY_M_S2, build_human
+
+
+@pytest.fixture(scope="module")
+def standing():
+    model = build_human()
+    context = model.plant.CreateDefaultContext()
+    model.plant.SetPositions(context, model.standing_positions())
+    return model, context
+
+
+def _convex_hull(points):
+    pts = sorted(map(tuple, points))
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])  # counter-clockwise
+
+
+def test_sole_points_on_ground(standing):
+    model, context = standing
+    for name in model.contact_points:
+        assert abs(model.p_WC(context, name)[2]) < 1e-9, name
+    q = model.standing_positions()
+    assert q.shape == (55,) and np.all(q[6:] == 0) and q[2] > 0.8
+
+
+def test_com_inside_support_polygon(standing):
+    model, context = standing
+    com = model.plant.CalcCenterOfMassPositionInWorld(context)
+    hull = _convex_hull([model.p_WC(context, n)[:2] for n in model.contact_points])
+    for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+        edge, to_com = b - a, com[:2] - a
+        assert edge[0] * to_com[1] - edge[1] * to_com[0] > 0.01 * np.linalg.norm(edge)  # >= 1 cm inside
+    assert abs(com[1]) < 1e-12  # symmetric body
+
+
+def test_inverse_dynamics_at_rest_is_body_weight(standing):
+    model, context = standing
+    plant = model.plant
+    forces = MultibodyForces(plant)
+    plant.CalcForceElementsContribution(context, forces)
+    tau = plant.CalcInverseDynamics(context, np.zeros(55), forces)
+    weight = model.total_mass_kg * GRAVITY_M_S2
+    assert tau[2] == pytest.approx(weight, rel=1e-12)
+    assert abs(tau[0]) < 1e-9 and abs(tau[1]) < 1e-9
+    assert np.allclose(plant.gravity_field().gravity_vector(), [0, 0, -9.81])
