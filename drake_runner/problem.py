@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 
 from drake_runner.constraints.base import (GridConstraint, Violation, add_grid_constraint,
-                                           add_grid_cost)
+                                           add_grid_cost, excess_over_bounds)
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 
@@ -98,12 +98,24 @@ class PredictionProblem:
         return counts
 
 
+def format_violation_report(violations: list[Violation]) -> str:
+    """The infeasibility report a user reads: one line per violated group, worst first."""
+    if not violations:
+        return "all constraints satisfied"
+    lines = [f"{len(violations)} constraint group(s) violated (scaled units: body weights, "
+             "body-weight·stature, 100 N·m, m, m/s, rad):"]
+    for v in violations:
+        where = "time-independent" if v.time_s is None else f"t = {v.time_s:.4f} s"
+        lines.append(f"  {v.group:<42s} by {v.amount:10.3e}  at {where:<18s} ({v.label})")
+    return "\n".join(lines)
+
+
 def _worst(group, c, lo, hi, labels) -> Violation | None:
     if not len(c):
         return None
-    excess = np.maximum(lo - c, c - hi)
+    excess = excess_over_bounds(c, lo, hi)
     i = int(np.argmax(excess))
-    return Violation(group, float(max(excess[i], 0.0)), None, labels[i] if labels else f"row {i}")
+    return Violation(group, float(excess[i]), None, labels[i] if labels else f"row {i}")
 
 
 class _Scaled:

@@ -18,7 +18,7 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_runner.constraints.base import Violation
 from drake_runner.errors import InputError
-from drake_runner.problem import PredictionProblem
+from drake_runner.problem import PredictionProblem, format_violation_report
 
 SOLVERS = ("snopt", "ipopt")
 
@@ -43,10 +43,14 @@ class SolveOptions:
 
 @dataclass
 class StageReport:
+    """One solver stage. ``iterations`` is the solver's own count (IPOPT); SNOPT through pydrake
+    does not expose it, so it is None there and ``evaluations`` (distinct iterates whose dynamics
+    were evaluated, line-search trials included) is the measure of work."""
+
     stage: str
     success: bool
     status: str
-    iterations: int
+    iterations: int | None
     evaluations: int
     wall_time_s: float
     objective: float
@@ -62,8 +66,13 @@ class SolveResult:
     wall_time_s: float = 0.0
 
     @property
-    def iterations(self) -> int:
-        return sum(s.iterations for s in self.stages)
+    def iterations(self) -> int | None:
+        counts = [s.iterations for s in self.stages]
+        return None if any(c is None for c in counts) else sum(counts)
+
+    @property
+    def evaluations(self) -> int:
+        return sum(s.evaluations for s in self.stages)
 
 
 class _Progress:
@@ -78,7 +87,7 @@ class _Progress:
             return
         self.last = now
         v = self.problem.violations(x)
-        worst = f"{v[0].amount:.2e} ({v[0].group})" if v else "0"
+        worst = f"{v[0].amount:.2e} ({v[0].group}: {v[0].label})" if v else "0"
         obj = sum(self.problem.objective_terms(x).values()) if self.stage == "optimal" else 0.0
         print(f"  [{self.stage}] eval {self.problem.evaluator.num_evaluations:5d}  "
               f"objective {obj:12.5g}  max violation {worst}  {now - self.t0:6.1f} s",
@@ -93,7 +102,6 @@ def _configure(options: SolveOptions, log_path: str):
         opts.SetOption(sid, "Major optimality tolerance", options.optimality_tolerance)
         opts.SetOption(sid, "Major iterations limit", options.max_iterations)
         opts.SetOption(sid, "Iterations limit", 100000)
-        opts.SetOption(sid, "Print file", log_path)
         return SnoptSolver(), opts
     sid = IpoptSolver().solver_id()
     opts.SetOption(sid, "tol", options.optimality_tolerance)
@@ -105,14 +113,13 @@ def _configure(options: SolveOptions, log_path: str):
     return IpoptSolver(), opts
 
 
-def _iterations(log_path: str, solver: str) -> int:
-    try:
-        text = open(log_path, errors="replace").read()
-    except OSError:
-        return 0
-    pattern = r"No\. of major iterations\s+(\d+)" if solver == "snopt" else r"Number of Iterations\.+:\s+(\d+)"
-    hits = re.findall(pattern, text)
-    return int(hits[-1]) if hits else 0
+def _iterations(log_path: str, solver: str) -> int | None:
+    """IPOPT's iteration count from its output file; None for SNOPT (see ``StageReport``)."""
+    if solver != "ipopt":
+        return None
+    with open(log_path, errors="replace") as f:
+        hits = re.findall(r"Number of Iterations\.+:\s+(\d+)", f.read())
+    return int(hits[-1]) if hits else None
 
 
 def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = SolveOptions()) -> SolveResult:
@@ -152,5 +159,7 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
         if not report.success and stage == "feasible" and violations:
             break
     result.converged = bool(result.stages and result.stages[-1].success and not result.violations)
+    if options.verbose and not result.converged:
+        print(format_violation_report(result.violations), file=sys.stderr, flush=True)
     result.wall_time_s = time.perf_counter() - t_start
     return result

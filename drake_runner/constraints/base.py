@@ -22,6 +22,13 @@ class Violation:
     label: str
 
 
+def excess_over_bounds(c: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """How far each value lies outside [lower, upper] (0 inside); a NaN value counts as +inf, so a
+    broken evaluation can never pass for a satisfied constraint."""
+    excess = np.maximum(np.maximum(lower - c, c - upper), 0.0)
+    return np.where(np.isnan(c), np.inf, excess)
+
+
 class GridConstraint(ABC):
     """Rows c_k(y_k) at samples k with lower ≤ c ≤ upper; y_k is the packed dynamics vector."""
 
@@ -48,26 +55,39 @@ class GridConstraint(ABC):
         lo, hi = zip(*(self.bounds(k) for k in self.samples)) if len(self.samples) else ([], [])
         return np.concatenate(lo) if lo else np.zeros(0), np.concatenate(hi) if hi else np.zeros(0)
 
+    def sample_rows(self, evaluator: GridEvaluator, k: int, x_k: np.ndarray, with_jacobian: bool):
+        """Rows at sample k from x_k = x[evaluator.sample_variables(k)], and their Jacobian."""
+        y, dy = evaluator.sample(k, x_k, with_jacobian)
+        return self.value(k, y), (self.dvalue_dy(k, y) @ dy if with_jacobian else None)
+
     def stacked(self, evaluator: GridEvaluator, x: np.ndarray, with_jacobian: bool):
-        values = evaluator.evaluate(x, with_jacobian)
-        c = [self.value(k, values.y[k]) for k in self.samples]
-        c = np.concatenate(c) if c else np.zeros(0)
+        """All rows at the full x; the Jacobian is dense over x (for reports and tests)."""
+        x = np.asarray(x, dtype=float)
+        rows, jac = [], []
+        for k in self.samples:
+            idx = evaluator.sample_variables(k)
+            c, J = self.sample_rows(evaluator, int(k), x[idx], with_jacobian)
+            rows.append(c)
+            if with_jacobian:
+                full = np.zeros((len(c), evaluator.num_variables))
+                full[:, idx] = J
+                jac.append(full)
+        c = np.concatenate(rows) if rows else np.zeros(0)
         if not with_jacobian:
             return c, None
-        J = [self.dvalue_dy(k, values.y[k]) @ values.dy_dx[k] for k in self.samples]
-        return c, (np.vstack(J) if J else np.zeros((0, evaluator.num_variables)))
+        return c, (np.vstack(jac) if jac else np.zeros((0, evaluator.num_variables)))
 
     def worst_violation(self, evaluator: GridEvaluator, x: np.ndarray) -> Violation | None:
         c, _ = self.stacked(evaluator, x, False)
         if not len(c):
             return None
         lo, hi = self.stacked_bounds()
-        excess = np.maximum(lo - c, c - hi)
+        excess = excess_over_bounds(c, lo, hi)
         i = int(np.argmax(excess))
         offsets = np.cumsum([0] + [len(self.labels(k)) for k in self.samples])
         j = int(np.searchsorted(offsets, i, side="right") - 1)
         k = self.samples[j]
-        return Violation(self.group, float(max(excess[i], 0.0)),
+        return Violation(self.group, float(excess[i]),
                          float(evaluator.grid.times_s[k]), self.labels(k)[i - offsets[j]])
 
 
@@ -109,11 +129,21 @@ def _drake_function(fn):
     return wrapped
 
 
-def add_grid_constraint(prog, evaluator: GridEvaluator, x_vars, constraint: GridConstraint):
-    """Add ``constraint`` to ``prog`` over the control-point variables; returns the binding."""
-    lo, hi = constraint.stacked_bounds()
-    fn = _drake_function(lambda x, jac: constraint.stacked(evaluator, x, jac))
-    return prog.AddConstraint(fn, lo, hi, x_vars, description=constraint.group)
+def add_grid_constraint(prog, evaluator: GridEvaluator, x_vars, constraint: GridConstraint) -> list:
+    """Add ``constraint`` to ``prog``: one binding per sample, over only the control points that
+    sample depends on (the B-spline's local support), so the solver sees the sparsity."""
+    bindings = []
+    for k in constraint.samples:
+        k = int(k)
+
+        def rows(x_k, jac, k=k):
+            return constraint.sample_rows(evaluator, k, x_k, jac)
+
+        lo, hi = constraint.bounds(k)
+        bindings.append(prog.AddConstraint(_drake_function(rows), lo, hi,
+                                           x_vars[evaluator.sample_variables(k)],
+                                           description=f"{constraint.group} @ t={evaluator.grid.times_s[k]:.4f}s"))
+    return bindings
 
 
 def add_grid_cost(prog, evaluator: GridEvaluator, x_vars, cost):

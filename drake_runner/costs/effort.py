@@ -18,12 +18,14 @@ class TorqueEffort:
         self.weight = weight
 
     def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
-        values = evaluator.evaluate(x, with_gradient)
-        tau = values.y[:, evaluator.dynamics.layout.slices["tau"]]
-        w = evaluator.grid.weights_s
-        f = self.weight * float(np.sum(w[:, None] * self.c2[None, :] * tau ** 2))
-        if not with_gradient:
-            return f, None
-        dtau = values.dy_dx[:, evaluator.dynamics.layout.slices["tau"], :]
-        g = self.weight * 2.0 * np.einsum("k,j,kj,kjx->x", w, self.c2, tau, dtau)
-        return f, g
+        x = np.asarray(x, dtype=float)
+        rows = evaluator.dynamics.layout.slices["tau"]
+        f, g = 0.0, np.zeros(len(x)) if with_gradient else None
+        for k, w in enumerate(evaluator.grid.weights_s):
+            idx = evaluator.sample_variables(k)
+            y, dy = evaluator.sample(k, x[idx], with_gradient)
+            weighted = self.c2 * y[rows]
+            f += w * float(weighted @ y[rows])
+            if with_gradient:
+                g[idx] += 2.0 * w * (weighted @ dy[rows])
+        return self.weight * f, (None if g is None else self.weight * g)

@@ -20,14 +20,19 @@ class StrikeImpulse:
 
     def impulse(self, evaluator: GridEvaluator, x) -> np.ndarray:
         """I = R·Δt at the strike sample, world frame, N·s."""
-        y = evaluator.evaluate(x, False).y[self.k]
+        idx = evaluator.sample_variables(self.k)
+        y, _ = evaluator.sample(self.k, np.asarray(x, float)[idx], False)
         return y[evaluator.dynamics.layout.slices["grf_force_W"]] * self.dt
 
     def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
-        values = evaluator.evaluate(x, with_gradient)
+        x = np.asarray(x, dtype=float)
+        idx = evaluator.sample_variables(self.k)
+        y, dy = evaluator.sample(self.k, x[idx], with_gradient)
         F = evaluator.dynamics.layout.slices["grf_force_W"]
-        impulse = values.y[self.k, F] * self.dt
+        impulse = y[F] * self.dt
         f = self.weight * float(impulse @ impulse)
         if not with_gradient:
             return f, None
-        return f, self.weight * 2.0 * self.dt * impulse @ values.dy_dx[self.k, F, :]
+        g = np.zeros(len(x))
+        g[idx] = self.weight * 2.0 * self.dt * impulse @ dy[F]
+        return f, g

@@ -5,8 +5,10 @@ x[i·m + j] = P[i, j] (coordinate i of ``active_indices``, control point j). Fro
 at ``q_fixed`` with zero velocity and acceleration. At sample k the state is q = B₀[k]·Pᵀ,
 v = B₁[k]·Pᵀ, v̇ = B₂[k]·Pᵀ; derivatives come from AutoDiffXd seeded only along the 3·n_active
 directions (q, v, v̇ of active coordinates), and the chain rule through the basis rows gives
-∂y/∂x. The result of the last x is cached, so every constraint family and cost shares one
-dynamics evaluation per solver iterate.
+∂y/∂x. Sample k depends only on the control points whose basis functions are non-zero at t_k
+(``sample_variables(k)``: four per coordinate for a cubic), so each sample is evaluated and cached
+on its own: every constraint family and cost at that sample shares one dynamics evaluation per
+solver iterate, and the solver sees the Jacobian's true sparsity.
 """
 
 from __future__ import annotations
@@ -50,9 +52,14 @@ class GridEvaluator:
         self._seed = [np.zeros((nq, 3 * na)) for _ in range(3)]
         for s in range(3):
             self._seed[s][self.active, s * na + np.arange(na)] = 1.0
-        self._cache_x: np.ndarray | None = None
-        self._cache: GridValues | None = None
-        self.num_evaluations = 0
+        b = self.basis
+        nonzero = (np.abs(b.value) + np.abs(b.d1) + np.abs(b.d2)) > 0
+        self._sample_cols = [np.flatnonzero(row) for row in nonzero]
+        m = self.num_control_points
+        self._sample_vars = [(np.arange(na)[:, None] * m + cols[None, :]).ravel() for cols in self._sample_cols]
+        self._cache: dict[int, tuple] = {}
+        self.num_evaluations = 0          # evaluations of sample 0: one per solver iterate
+        self.num_sample_evaluations = 0
 
     def control_points(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=float).reshape(self.num_active, self.num_control_points)
@@ -69,30 +76,51 @@ class GridEvaluator:
             out.append(full)
         return tuple(out)
 
-    def evaluate(self, x: np.ndarray, with_jacobian: bool) -> GridValues:
-        x = np.asarray(x, dtype=float)
-        cached = self._cache
-        if cached is not None and np.array_equal(x, self._cache_x) and (
-                cached.dy_dx is not None or not with_jacobian):
-            return cached
-        self.num_evaluations += 1
-        q, v, vd = self.states(x)
-        ns, layout = self.grid.num_samples, self.dynamics.layout
-        y = np.empty((ns, layout.size))
-        dy_dx = np.empty((ns, layout.size, self.num_variables)) if with_jacobian else None
-        na, m = self.num_active, self.num_control_points
-        for k in range(ns):
-            body = self.support_bodies[k]
-            if not with_jacobian:
-                y[k] = self.dynamics.evaluate(q[k], v[k], vd[k], body)
-                continue
-            args = [InitializeAutoDiff(z, seed).reshape(-1) for z, seed in zip((q[k], v[k], vd[k]), self._seed)]
+    def sample_variables(self, k: int) -> np.ndarray:
+        """Indices into x of the control points sample k depends on (sorted)."""
+        return self._sample_vars[k]
+
+    def sample(self, k: int, x_k: np.ndarray, with_jacobian: bool):
+        """y at sample k and, if asked, ∂y/∂x_k, from ``x_k = x[sample_variables(k)]``."""
+        x_k = np.asarray(x_k, dtype=float)
+        hit = self._cache.get(k)
+        if hit is not None and np.array_equal(hit[0], x_k) and (hit[2] is not None or not with_jacobian):
+            return hit[1], hit[2]
+        self.num_sample_evaluations += 1
+        if k == 0:
+            self.num_evaluations += 1
+        na, cols = self.num_active, self._sample_cols[k]
+        P = np.zeros((na, self.num_control_points))
+        P[:, cols] = x_k.reshape(na, len(cols))
+        b = self.basis
+        state = []
+        for s, B in enumerate((b.value, b.d1, b.d2)):
+            full = self.q_fixed.copy() if s == 0 else np.zeros_like(self.q_fixed)
+            full[self.active] = P @ B[k]
+            state.append(full)
+        body = self.support_bodies[k]
+        if not with_jacobian:
+            y, J = self.dynamics.evaluate(*state, body), None
+        else:
+            args = [InitializeAutoDiff(z, seed).reshape(-1) for z, seed in zip(state, self._seed)]
             out = self.dynamics.evaluate(*args, body)
-            y[k] = ExtractValue(out).reshape(-1)
+            y = ExtractValue(out).reshape(-1)
             G = ExtractGradient(out)                       # (size, 3·na)
-            J = (G[:, 0:na, None] * self.basis.value[k][None, None, :]
-                 + G[:, na:2 * na, None] * self.basis.d1[k][None, None, :]
-                 + G[:, 2 * na:, None] * self.basis.d2[k][None, None, :])
-            dy_dx[k] = J.reshape(layout.size, na * m)
-        self._cache_x, self._cache = x.copy(), GridValues(y, dy_dx)
-        return self._cache
+            J = (G[:, 0:na, None] * b.value[k, cols][None, None, :]
+                 + G[:, na:2 * na, None] * b.d1[k, cols][None, None, :]
+                 + G[:, 2 * na:, None] * b.d2[k, cols][None, None, :]).reshape(len(y), -1)
+        self._cache[k] = (x_k.copy(), y, J)
+        return y, J
+
+    def evaluate(self, x: np.ndarray, with_jacobian: bool) -> GridValues:
+        """All samples at the full control-point vector x; ``dy_dx`` dense over x."""
+        x = np.asarray(x, dtype=float)
+        size = self.dynamics.layout.size
+        y = np.empty((self.grid.num_samples, size))
+        dy_dx = np.zeros((self.grid.num_samples, size, self.num_variables)) if with_jacobian else None
+        for k in range(self.grid.num_samples):
+            idx = self._sample_vars[k]
+            y[k], J = self.sample(k, x[idx], with_jacobian)
+            if with_jacobian:
+                dy_dx[k][:, idx] = J
+        return GridValues(y, dy_dx)

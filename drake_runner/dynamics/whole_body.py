@@ -101,8 +101,18 @@ class _ScalarModel:
         self.rotation_joints = ([plant.GetJointByName(n) for n in BASE_JOINT_NAMES[3:]]
                                 if has_floating_base(plant) else [])
         self.world = plant.world_frame()
+        g_W = plant.gravity_field().gravity_vector()
+        if np.any(g_W[:2] != 0):
+            raise ValueError(f"gravity must point along -z, got {g_W}")
+        self.gravity_m_s2 = -float(g_W[2])
         self.loads = [(plant.GetBodyByName(l.body_name), l) for l in loads]
-        self.points = [(plant.GetBodyByName(p.body_name), np.asarray(p.p_BQ, float)) for p in points]
+        # Tracked points grouped by body: one kinematics query per body, not per point.
+        self.point_groups = []
+        for name in dict.fromkeys(p.body_name for p in points):
+            members = [i for i, p in enumerate(points) if p.body_name == name]
+            p_BQ = np.column_stack([np.asarray(points[i].p_BQ, float) for i in members])
+            self.point_groups.append((plant.GetBodyByName(name), members, p_BQ))
+        self.num_points = len(points)
 
 
 class WholeBodyDynamics:
@@ -132,7 +142,14 @@ class WholeBodyDynamics:
         plant.SetVelocities(context, v)
 
         forces = MultibodyForces_[scalar](plant)
-        plant.CalcForceElementsContribution(context, forces)
+        if m.rotation_joints:
+            # Gravity as an upward acceleration of the virtual branch (equivalence principle): the
+            # base_z prismatic joint adds the same linear acceleration to every body, so
+            # ID(v̇ + g·e_z) = ID(v̇) − τ_gravity exactly, and cheaper than the force elements.
+            vdot = np.array(vdot, copy=True)
+            vdot[2] = vdot[2] + m.gravity_m_s2
+        else:
+            plant.CalcForceElementsContribution(context, forces)
         for body, load in m.loads:
             R_WB = body.EvalPoseInWorld(context).rotation().matrix()
             body.AddInForce(context, R_WB @ load.p_BL_m, SpatialForce_[scalar](np.zeros(3), load.f_W_N),
@@ -167,13 +184,15 @@ class WholeBodyDynamics:
 
     @staticmethod
     def _pack(m: _ScalarModel, context, tau, base_residual, f_W, M_O):
-        p_WQ, v_WQ = [], []
-        for body, p_BQ in m.points:
+        p_WQ = np.empty((m.num_points, 3), dtype=tau.dtype)
+        v_WQ = np.empty((m.num_points, 3), dtype=tau.dtype)
+        for body, members, p_BQ in m.point_groups:
             X_WB = body.EvalPoseInWorld(context)
             V_WB = body.EvalSpatialVelocityInWorld(context)
-            p_BQ_W = X_WB.rotation().matrix() @ p_BQ
-            p_WQ.append(X_WB.translation() + p_BQ_W)
-            v_WQ.append(V_WB.translational() + np.cross(V_WB.rotational(), p_BQ_W))
+            p = m.plant.CalcPointsPositions(context, body.body_frame(), p_BQ, m.world)   # (3, n)
+            r = p - X_WB.translation().reshape(3, 1)
+            p_WQ[members] = p.T
+            v_WQ[members] = V_WB.translational()[None, :] + np.cross(V_WB.rotational()[None, :], r.T)
         p_WCm = m.plant.CalcCenterOfMassPositionInWorld(context)
-        parts = [tau, base_residual, f_W, M_O, *p_WQ, *v_WQ, p_WCm]
+        parts = [tau, base_residual, f_W, M_O, p_WQ, v_WQ, p_WCm]
         return np.concatenate([np.asarray(p).reshape(-1) for p in parts])

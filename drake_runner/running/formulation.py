@@ -58,7 +58,8 @@ class RunningSettings:
     torque_weight: float = 1.0
     impulse_weight: float = 0.5
     impact_fraction: float = 0.1         # Δt of Eq 7.16 as a fraction of support time
-    num_control_points: int = 10
+    no_slip: str = "strike"              # zero contact-point velocity at "strike" only (Eq 7.30) or at "all" support samples
+    num_control_points: int = 12
     points_per_interval: int = 2
     freeze_set: str = "running"
     objective_scale: float = 1e-4
@@ -131,7 +132,8 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
             for point, axis in spec:
                 target = footprint.p_W[point.split("_", 1)[1]][XYZ.index(axis)]
                 rows.append(pos(point, axis, target, f"{point} {axis} on footprint", k))
-                rows.append(pos(point, axis, 0.0, f"{point} v{axis} = 0 (no slip)", k, "v_WQ"))
+                if settings.no_slip == "all" or k == 0:
+                    rows.append(pos(point, axis, 0.0, f"{point} v{axis} = 0 (no slip)", k, "v_WQ"))
             contact_rows[k] = rows
             fixed = {p for p, a in spec if a == "z"}
             clearance_rows[k] = [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, 0.0, np.inf,

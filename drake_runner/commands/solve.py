@@ -1,0 +1,62 @@
+"""``drake-runner solve CASE.toml [--out DIR] [--force]``: predict a running stride, write its results.
+
+The solver prints its progress (stage, evaluations, objective, worst violation, elapsed) to stderr.
+The results directory (default ``results/<case name>``) is checked *before* solving (an existing one
+is refused without ``--force``) and written atomically after it (``RunningSolution.save``); Ctrl-C
+during the solve leaves nothing behind.
+
+Not converged: the directory is still written (its trajectory is a useful warm start and shows
+what went wrong) but its ``summary.json`` says ``"converged": false`` and carries the violations;
+the violation report is printed and the exit status is 1. Bad input: one line, exit status 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+EXIT_NOT_CONVERGED = 1
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("solve", help="solve a running case file and write a results directory")
+    p.add_argument("case", metavar="CASE.toml", help="running case file (see examples/cases/)")
+    p.add_argument("--out", metavar="DIR", default=None, help="results directory (default: results/<case name>)")
+    p.add_argument("--force", action="store_true", help="replace an existing results directory")
+    p.add_argument("--no-plots", action="store_true", help="skip writing plots/*.png")
+    p.add_argument("--quiet", action="store_true", help="no solver progress on stderr")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from drake_runner.running.case import load_case
+    from drake_runner.running.study import RunningStudy
+    from drake_runner.solution import check_target
+
+    case = load_case(args.case)
+    out = Path(args.out) if args.out else Path("results") / case.name
+    check_target(out, args.force)
+    s = case.settings
+    print(f"solving {case.name}: {s.speed_mps:g} m/s, {len(case.loads)} external load(s), "
+          f"{s.num_control_points} control points per DOF, solver {case.solver.solver} "
+          f"(stages: {', '.join(case.solver.stages) or 'none'})", file=sys.stderr, flush=True)
+    solution = RunningStudy(case).solve(progress=not args.quiet)
+    solution.save(out, force=args.force, plots=not args.no_plots)
+    summary = solution.summary
+    print(f"{out}: speed {summary['speed_mps']:g} m/s, step {summary['step_length_m']:.3f} m in "
+          f"{summary['step_time_s']:.3f} s, objective {summary['objective']:.6g}, "
+          f"{_work(summary)}, {summary['wall_time_s']:.1f} s, "
+          f"peak knee torque {summary['peak_knee_torque_Nm']:.1f} N·m, peak vertical GRF "
+          f"{summary['peak_grf_bw']['vertical']:.2f} BW")
+    if not solution.converged:
+        print(summary["violation_report"])
+        print(f"NOT CONVERGED: {out}/summary.json records \"converged\": false", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    print("converged")
+    return 0
+
+
+def _work(summary: dict) -> str:
+    its = summary.get("iterations")
+    evals = f"{summary.get('evaluations', 0)} evaluations"
+    return evals if its is None else f"{its} iterations, {evals}"

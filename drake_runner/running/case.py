@@ -1,0 +1,371 @@
+"""The running case file (TOML) → a validated ``RunningCase``.
+
+A case fully describes one running prediction. Every field is checked on load; a bad one is refused
+with ONE line naming the file, the field, the value and what is allowed (an ``InputError``)::
+
+    motion = "running"                 # required; the only motion this loader knows
+    name = "running_3.0"               # optional (default: the file's stem)
+    description = "..."                # optional free text
+
+    [settings]                         # RunningSettings fields, SI units; all but speed_mps optional
+    speed_mps = 3.0                    # 0 < v ≤ 6.67 m/s (Eq 7.1 holds up to 400 m/min)
+    level = 0.001                      # skill, -0.001 … 0.001 (Eq 7.1)
+    level2 = 0.0001                    # skill, -0.0001 … 0.0001 (Eq 7.3)
+    foot_offset_m = 0.01               # D_f, 0 … 0.3 m
+    friction_coefficient = 0.8         # > 0 … 2
+    clearance_m = 0.001                # ≥ 0 … 0.1 m
+    torque_weight = 1.0                # ≥ 0
+    impulse_weight = 0.5               # ≥ 0
+    impact_fraction = 0.1              # Δt / support time, (0, 1]
+    no_slip = "strike"                 # "strike" | "all"
+    num_control_points = 12            # integer ≥ 5 per DOF
+    points_per_interval = 2            # integer ≥ 0 grid points inside each knot interval
+    freeze_set = "running"             # a freeze set of models/freeze_sets.toml
+    objective_scale = 1e-4             # > 0
+
+    [subject]                          # optional; default: the reference subject (1.77 m, 70.49 kg)
+    stature_m = 1.77                   # 1.0 … 2.3 m
+    body_mass_kg = 70.49               # 20 … 200 kg
+
+    [model]                            # optional
+    limit_set = "running"              # "running" | "upper_body" | "walking"
+    torque_scale = 1.0                 # > 0 … 10, multiplies every torque limit
+    [model.joint_limit_overrides_deg]  # joint name or Q number = [lower, upper] in DEGREES
+    r_knee_flexion = [10.0, 71.0]
+
+    [[loads]]                          # any number; each a constant point force on one body
+    name = "weapon_r"                  # optional (default "load<i>"), unique
+    segment = "r_hand"                 # a body of the model
+    point_m = [0.0, 0.0, -0.1]         # application point in the segment's body frame, m
+    weight_N = 18.52                   # EITHER a weight ≥ 0 N (force (0, 0, -weight_N)) …
+    # force_N = [0.0, 0.0, -18.52]     # … OR a world-frame force vector, N
+
+    [solver]                           # optional; drake_runner.solve.SolveOptions
+    name = "snopt"                     # "snopt" | "ipopt"
+    feasibility_tolerance = 1e-6       # > 0 … 1
+    optimality_tolerance = 1e-4        # > 0 … 1
+    max_iterations = 3000              # integer ≥ 0
+    stages = ["feasible", "optimal"]   # subset, in order; [] evaluates the template only
+
+``RunningCase`` is a frozen dataclass: change a field with ``dataclasses.replace`` (or
+``case.with_settings(speed_mps=3.5)``); ``to_dict()`` writes the same schema back (stored in a
+solution's ``summary.json``) and ``case_from_dict`` reads it with the same checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drake_runner.dynamics.loads import PointLoad
+from drake_runner.errors import InputError
+from drake_runner.gait.running_timing import MAX_FORMULA_SPEED_MPS, running_timing
+from drake_runner.running.formulation import RunningSettings
+from drake_runner.solve import SOLVERS, SolveOptions
+
+LIMIT_SETS = ("running", "upper_body", "walking")
+REFERENCE_STATURE_M = 1.77
+
+
+@dataclass(frozen=True)
+class LoadSpec:
+    """One external load as written in the case: ``force_N`` in world axes (N), ``point_m`` in the
+    body frame of ``segment`` (m)."""
+
+    name: str
+    segment: str
+    point_m: tuple[float, float, float]
+    force_N: tuple[float, float, float]
+
+    def point_load(self) -> PointLoad:
+        return PointLoad(self.name, self.segment, np.array(self.force_N), np.array(self.point_m))
+
+
+@dataclass(frozen=True)
+class RunningCase:
+    """A validated running case (see the module docstring for the file schema)."""
+
+    settings: RunningSettings
+    name: str = "running"
+    description: str = ""
+    stature_m: float | None = None
+    body_mass_kg: float | None = None
+    limit_set: str = "running"
+    torque_scale: float = 1.0
+    joint_limit_overrides_deg: dict[str, tuple[float, float]] = field(default_factory=dict)
+    loads: tuple[LoadSpec, ...] = ()
+    solver: SolveOptions = SolveOptions()
+    source: str = "<case>"
+
+    def joint_limit_overrides_rad(self) -> dict[str, tuple[float, float]]:
+        return {k: (math.radians(lo), math.radians(hi)) for k, (lo, hi) in self.joint_limit_overrides_deg.items()}
+
+    def point_loads(self) -> list[PointLoad]:
+        return [spec.point_load() for spec in self.loads]
+
+    def build_model(self, with_scene_graph: bool = False):
+        """The human of this case (subject scaling, limit set, torque scale, overrides)."""
+        from drake_runner.model.human import build_human
+
+        return build_human(limit_set=self.limit_set, stature_m=self.stature_m, body_mass_kg=self.body_mass_kg,
+                           torque_scale=self.torque_scale,
+                           joint_limit_overrides=self.joint_limit_overrides_rad() or None,
+                           with_scene_graph=with_scene_graph)
+
+    def with_settings(self, **changes) -> "RunningCase":
+        """A copy with some ``RunningSettings`` fields changed, re-validated."""
+        return case_from_dict(_replace_settings(self.to_dict(), changes), self.source)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The case in the file schema (JSON/TOML-ready)."""
+        out: dict[str, Any] = {"motion": "running", "name": self.name, "description": self.description,
+                               "settings": dataclasses.asdict(self.settings)}
+        subject = {k: v for k, v in (("stature_m", self.stature_m), ("body_mass_kg", self.body_mass_kg))
+                   if v is not None}
+        if subject:
+            out["subject"] = subject
+        out["model"] = {"limit_set": self.limit_set, "torque_scale": self.torque_scale,
+                        "joint_limit_overrides_deg": {k: list(v) for k, v in self.joint_limit_overrides_deg.items()}}
+        out["loads"] = [{"name": s.name, "segment": s.segment, "point_m": list(s.point_m),
+                         "force_N": list(s.force_N)} for s in self.loads]
+        out["solver"] = {"name": self.solver.solver, "feasibility_tolerance": self.solver.feasibility_tolerance,
+                         "optimality_tolerance": self.solver.optimality_tolerance,
+                         "max_iterations": self.solver.max_iterations, "stages": list(self.solver.stages)}
+        return out
+
+
+def _replace_settings(data: dict, changes: dict) -> dict:
+    data = dict(data)
+    data["settings"] = {**data["settings"], **changes}
+    return data
+
+
+# -- validation ----------------------------------------------------------------------------------
+
+class _Checker:
+    """Field checks that raise one-line ``InputError``s prefixed with the source file."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, field_name: str, value, allowed: str):
+        raise InputError(f"{self.source}: {field_name} = {_show(value)}: {allowed}")
+
+    def keys(self, table, section: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()):
+        where = f"[{section}]" if section else "the top level"
+        if not isinstance(table, dict):
+            self.fail(section, table, "must be a table")
+        for key in table:
+            if key not in allowed:
+                name = f"{section}.{key}" if section else key
+                raise InputError(f"{self.source}: unknown key '{name}': allowed keys in {where} are "
+                                 f"{', '.join(allowed)}")
+        for key in required:
+            if key not in table:
+                name = f"{section}.{key}" if section else key
+                raise InputError(f"{self.source}: missing key '{name}': required in {where}")
+
+    def number(self, name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False, unit="",
+               allowed: str | None = None) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(name, value, f"must be a number{f' ({unit})' if unit else ''}")
+        v = float(value)
+        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        if not ok:
+            if allowed is None:
+                left = "" if lo == -math.inf else f"{_g(lo)} {'<' if lo_open else '≤'} "
+                right = "" if hi == math.inf else f" {'<' if hi_open else '≤'} {_g(hi)}"
+                allowed = f"allowed {left}{name.split('.')[-1]}{right}{f' {unit}' if unit else ''}"
+            self.fail(name, value, allowed)
+        return v
+
+    def integer(self, name, value, lo: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(name, value, "must be an integer")
+        if value < lo:
+            self.fail(name, value, f"allowed integer ≥ {lo}")
+        return int(value)
+
+    def string(self, name, value, choices: tuple[str, ...] | None = None) -> str:
+        if not isinstance(value, str):
+            self.fail(name, value, "must be a string")
+        if choices is not None and value not in choices:
+            self.fail(name, value, f"allowed values are {', '.join(repr(c) for c in choices)}")
+        return value
+
+    def vector3(self, name, value, unit: str) -> tuple[float, float, float]:
+        if (not isinstance(value, list) or len(value) != 3
+                or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in value)
+                or not all(math.isfinite(float(c)) for c in value)):
+            self.fail(name, value, f"must be a list of 3 finite numbers [x, y, z] in {unit}")
+        return tuple(float(c) for c in value)
+
+
+def _g(x: float) -> str:
+    return f"{x:g}"
+
+
+def _show(value) -> str:
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, dict):
+        return "{...}"
+    return repr(value)
+
+
+# (field, kind, lo, hi, lo_open, hi_open, unit) of the [settings] numbers
+_SETTINGS_NUMBERS = {
+    "level": (-0.001, 0.001, False, False, ""),
+    "level2": (-0.0001, 0.0001, False, False, ""),
+    "foot_offset_m": (0.0, 0.3, False, False, "m"),
+    "friction_coefficient": (0.0, 2.0, True, False, ""),
+    "clearance_m": (0.0, 0.1, False, False, "m"),
+    "torque_weight": (0.0, math.inf, False, False, ""),
+    "impulse_weight": (0.0, math.inf, False, False, ""),
+    "impact_fraction": (0.0, 1.0, True, False, ""),
+    "objective_scale": (0.0, math.inf, True, False, ""),
+}
+_SETTINGS_FIELDS = tuple(f.name for f in dataclasses.fields(RunningSettings))
+_TOP_KEYS = ("motion", "name", "description", "settings", "subject", "model", "loads", "solver")
+_LOAD_KEYS = ("name", "segment", "point_m", "weight_N", "force_N")
+_SOLVER_KEYS = ("name", "feasibility_tolerance", "optimality_tolerance", "max_iterations", "stages")
+
+
+def load_case(path: str | Path) -> RunningCase:
+    """Read and validate a running case file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise InputError(f"{path}: cannot read the case file ({error.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML: {error}") from None
+    data.setdefault("name", path.stem)
+    return case_from_dict(data, str(path))
+
+
+def case_from_dict(data: dict, source: str = "<case>") -> RunningCase:
+    """Validate a case given as a dict in the file schema (``source`` names it in errors)."""
+    from drake_runner.model.anthropometry import load_model_data
+
+    c = _Checker(source)
+    c.keys(data, "", _TOP_KEYS, required=("motion", "settings"))
+    c.string("motion", data["motion"], ("running",))
+    name = c.string("name", data.get("name", "running"))
+    description = c.string("description", data.get("description", ""))
+    model_data = load_model_data()
+
+    # [subject]
+    subject = data.get("subject", {})
+    c.keys(subject, "subject", ("stature_m", "body_mass_kg"))
+    stature = subject.get("stature_m")
+    if stature is not None:
+        stature = c.number("subject.stature_m", stature, 1.0, 2.3, unit="m")
+    mass = subject.get("body_mass_kg")
+    if mass is not None:
+        mass = c.number("subject.body_mass_kg", mass, 20.0, 200.0, unit="kg")
+
+    # [settings]
+    raw = data["settings"]
+    c.keys(raw, "settings", _SETTINGS_FIELDS, required=("speed_mps",))
+    values: dict[str, Any] = {}
+    values["speed_mps"] = c.number(
+        "settings.speed_mps", raw["speed_mps"], 0.0, MAX_FORMULA_SPEED_MPS, lo_open=True,
+        allowed=f"allowed 0 < speed_mps ≤ {MAX_FORMULA_SPEED_MPS:.2f} m/s (Eq 7.1 holds up to 400 m/min)")
+    for key, (lo, hi, lo_open, hi_open, unit) in _SETTINGS_NUMBERS.items():
+        if key in raw:
+            values[key] = c.number(f"settings.{key}", raw[key], lo, hi, lo_open, hi_open, unit)
+    if "no_slip" in raw:
+        values["no_slip"] = c.string("settings.no_slip", raw["no_slip"], ("strike", "all"))
+    if "num_control_points" in raw:
+        values["num_control_points"] = c.integer("settings.num_control_points", raw["num_control_points"], 5)
+    if "points_per_interval" in raw:
+        values["points_per_interval"] = c.integer("settings.points_per_interval", raw["points_per_interval"], 0)
+    if "freeze_set" in raw:
+        values["freeze_set"] = c.string("settings.freeze_set", raw["freeze_set"], tuple(sorted(model_data.freeze_sets)))
+    settings = RunningSettings(**values)
+    try:  # the gait formulas' own range (flight phase must exist, step frequency ≤ 320/min)
+        running_timing(settings.speed_mps, stature or model_data.stature_m, settings.level, settings.level2)
+    except InputError as error:
+        c.fail("settings.speed_mps", raw["speed_mps"], f"outside the running gait formulas' range ({error})")
+
+    # [model]
+    model = data.get("model", {})
+    c.keys(model, "model", ("limit_set", "torque_scale", "joint_limit_overrides_deg"))
+    limit_set = c.string("model.limit_set", model.get("limit_set", "running"), LIMIT_SETS)
+    torque_scale = c.number("model.torque_scale", model.get("torque_scale", 1.0), 0.0, 10.0, lo_open=True)
+    overrides_raw = model.get("joint_limit_overrides_deg", {})
+    if not isinstance(overrides_raw, dict):
+        c.fail("model.joint_limit_overrides_deg", overrides_raw, "must be a table of joint = [lower, upper] (deg)")
+    joint_names = [j.name for j in model_data.joints]
+    known = set(joint_names) | {j.q for j in model_data.joints}
+    overrides = {}
+    for joint, value in overrides_raw.items():
+        fname = f"model.joint_limit_overrides_deg.{joint}"
+        if joint not in known:
+            raise InputError(f"{source}: unknown joint '{joint}' in model.joint_limit_overrides_deg: allowed are "
+                             f"the body joints (e.g. r_knee_flexion) or Q01..Q{len(joint_names):02d}; see "
+                             "`drake-runner model`")
+        if (not isinstance(value, list) or len(value) != 2
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            c.fail(fname, value, "must be [lower, upper] in degrees")
+        lo, hi = (float(v) for v in value)
+        if not (math.isfinite(lo) and math.isfinite(hi) and -360.0 <= lo < hi <= 360.0):
+            c.fail(fname, value, "allowed -360 ≤ lower < upper ≤ 360 deg")
+        overrides[joint] = (lo, hi)
+
+    # [[loads]]
+    loads_raw = data.get("loads", [])
+    if not isinstance(loads_raw, list):
+        c.fail("loads", loads_raw, "must be an array of tables ([[loads]])")
+    segments = tuple(model_data.segments)
+    loads: list[LoadSpec] = []
+    for i, load in enumerate(loads_raw):
+        where = f"loads[{i}]"
+        c.keys(load, where, _LOAD_KEYS, required=("segment", "point_m"))
+        lname = c.string(f"{where}.name", load.get("name", f"load{i}"))
+        if any(s.name == lname for s in loads):
+            c.fail(f"{where}.name", lname, "load names must be unique")
+        segment = c.string(f"{where}.segment", load["segment"])
+        if segment not in segments:
+            c.fail(f"{where}.segment", segment, f"allowed segments are {', '.join(segments)}")
+        point = c.vector3(f"{where}.point_m", load["point_m"], "m (body frame)")
+        if ("weight_N" in load) == ("force_N" in load):
+            raise InputError(f"{source}: {where}: give exactly one of weight_N (a weight ≥ 0 N, acting "
+                             "downwards) or force_N ([x, y, z] N, world frame)")
+        if "weight_N" in load:
+            w = c.number(f"{where}.weight_N", load["weight_N"], 0.0, 5000.0, unit="N",
+                         allowed="allowed 0 ≤ weight_N ≤ 5000 N (a weight; use force_N for other directions)")
+            force = (0.0, 0.0, -w if w else 0.0)
+        else:
+            force = c.vector3(f"{where}.force_N", load["force_N"], "N (world frame)")
+        loads.append(LoadSpec(lname, segment, point, force))
+
+    # [solver]
+    solver = data.get("solver", {})
+    c.keys(solver, "solver", _SOLVER_KEYS)
+    defaults = SolveOptions()
+    solver_name = c.string("solver.name", solver.get("name", defaults.solver), SOLVERS)
+    feas = c.number("solver.feasibility_tolerance", solver.get("feasibility_tolerance", defaults.feasibility_tolerance),
+                    0.0, 1.0, lo_open=True)
+    opt = c.number("solver.optimality_tolerance", solver.get("optimality_tolerance", defaults.optimality_tolerance),
+                   0.0, 1.0, lo_open=True)
+    iters = c.integer("solver.max_iterations", solver.get("max_iterations", defaults.max_iterations), 0)
+    stages = solver.get("stages", list(defaults.stages))
+    if not isinstance(stages, list) or any(s not in ("feasible", "optimal") for s in stages) \
+            or len(set(stages)) != len(stages):
+        c.fail("solver.stages", stages, "allowed: a list of distinct 'feasible', 'optimal' (in solve order)")
+    options = SolveOptions(solver=solver_name, feasibility_tolerance=feas, optimality_tolerance=opt,
+                           max_iterations=iters, stages=tuple(stages))
+
+    return RunningCase(settings=settings, name=name, description=description, stature_m=stature,
+                       body_mass_kg=mass, limit_set=limit_set, torque_scale=torque_scale,
+                       joint_limit_overrides_deg=overrides, loads=tuple(loads), solver=options, source=source)

@@ -1,0 +1,100 @@
+"""``RunningStudy`` (Moco's vocabulary): a case → the step problem → solve → ``RunningSolution``.
+
+The CLI's ``solve`` command and scripts/notebooks use this one code path::
+
+    from drake_runner.running.case import load_case
+    from drake_runner.running.study import RunningStudy
+
+    case = load_case("examples/cases/running_3.0.toml").with_settings(speed_mps=3.2)
+    solution = RunningStudy(case).solve()          # cold start from the kinematic template
+    solution.save("results/running_3.2")
+    faster = RunningStudy(case.with_settings(speed_mps=3.5)).solve(x0=solution)   # warm start
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from drake_runner.errors import InputError
+from drake_runner.running.case import RunningCase, load_case
+from drake_runner.running.formulation import build_running_step
+from drake_runner.running.template import running_template
+from drake_runner.solution import RunningSolution
+from drake_runner.solve import solve
+
+FIT_SAMPLES_PER_CONTROL_POINT = 10
+
+
+class RunningStudy:
+    def __init__(self, case: RunningCase | str | Path):
+        self.case = case if isinstance(case, RunningCase) else load_case(case)
+        self.model = self.case.build_model()
+        self.step = build_running_step(self.model, self.case.settings, self.case.point_loads())
+
+    @property
+    def problem(self):
+        return self.step.problem
+
+    def _fit_times(self) -> np.ndarray:
+        ev = self.problem.evaluator
+        dense = np.linspace(0.0, self.step.timing.step_time_s, FIT_SAMPLES_PER_CONTROL_POINT * ev.num_control_points)
+        return np.union1d(ev.grid.times_s, dense)
+
+    def _fit(self, times_s: np.ndarray, q: np.ndarray) -> np.ndarray:
+        ev = self.problem.evaluator
+        return ev.motion.fit(times_s, q[:, ev.active]).ravel()
+
+    def initial_guess(self) -> np.ndarray:
+        """The cold start: the kinematic template of the gait timing fitted to this problem's spline."""
+        ev = self.problem.evaluator
+        times = self._fit_times()
+        return self._fit(times, running_template(self.model, self.step.timing, times, ev.q_fixed, 0.0))
+
+    def warm_start_from(self, solution: RunningSolution) -> np.ndarray:
+        """Control points from a previous solution: its x as is when it solved the same spline
+        (same step time, control points and active set), else its first step's q(t) refitted here,
+        time-scaled to this step time and base_x scaled by the step-length ratio (both steps start
+        with the right heel at x = 0)."""
+        ev = self.problem.evaluator
+        timing = self.step.timing
+        x = solution.x
+        same = (len(x) == ev.num_variables
+                and solution.summary.get("num_control_points") == ev.num_control_points
+                and solution.summary.get("active_coordinates") == [self.model.position_names[i] for i in ev.active]
+                and abs(solution.step_time_s - timing.step_time_s) <= 1e-12 * timing.step_time_s)
+        if same:
+            return x.copy()
+        if list(solution.position_names) != list(self.model.position_names):
+            raise InputError("warm start: the solution's coordinates differ from this model's")
+        k = solution.step_samples()
+        t_prev, q_prev = solution.t_s[k], solution.q[k]
+        times = self._fit_times()
+        s = times * (solution.step_time_s / timing.step_time_s)
+        q = np.column_stack([np.interp(s, t_prev, q_prev[:, j]) for j in range(q_prev.shape[1])])
+        q[:, 0] *= timing.step_length_m / float(solution.summary["step_length_m"])
+        return self._fit(times, q)
+
+    def solve(self, x0: np.ndarray | RunningSolution | None = None, progress: bool = True) -> RunningSolution:
+        """Solve from ``x0``: None → cold start (template); a ``RunningSolution`` → warm start;
+        an array → those control points. ``progress`` prints the solver's progress to stderr."""
+        if x0 is None:
+            x_start, start = self.initial_guess(), "cold (kinematic template)"
+        elif isinstance(x0, RunningSolution):
+            x_start, start = self.warm_start_from(x0), f"warm (from {x0.summary.get('name', 'a solution')})"
+        else:
+            x_start, start = np.asarray(x0, dtype=float), "given x"
+            if x_start.shape != (self.problem.num_variables,):
+                raise InputError(f"x0 has shape {x_start.shape}: this problem has "
+                                 f"{self.problem.num_variables} control-point values")
+        options = dataclasses.replace(self.case.solver, verbose=progress)
+        result = solve(self.problem, x_start, options)
+        return RunningSolution.from_step(self.step, result.x, result=result, case=self.case, start=start)
+
+    def unsolved(self, x: np.ndarray | None = None) -> RunningSolution:
+        """A solution object for x (default: the cold start) without running the solver; honest:
+        ``converged`` is False and its violations are recorded."""
+        x = self.initial_guess() if x is None else np.asarray(x, dtype=float)
+        return RunningSolution.from_step(self.step, x, result=None, case=self.case, start="not solved")

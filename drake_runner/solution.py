@@ -1,0 +1,384 @@
+"""``RunningSolution``: the predicted running stride as named arrays, with save / load / plots.
+
+The solved problem is one step (right foot strike at t = 0 to left foot strike at T). The solution
+samples it at ``SAMPLE_RATE_HZ`` (≥ 200 Hz) and appends its mirror image shifted one step forward,
+so the arrays cover one whole stride [0, 2T] (a gait cycle from right foot strike to right foot
+strike):
+
+- ``t_s`` (N,), s
+- ``q`` (N, 55), positions of the full model under ``position_names`` (frozen DOFs at their fixed
+  values); second step: ``model.mirror(q) + step_length on base_x``
+- ``tau`` (N, 49), joint torques (N·m) of the body joints ``tau_joint_names`` (the six virtual
+  base coordinates carry no actuator and are left out); second step: ``model.mirror(tau)``
+- ``grf_N`` (N, 3), ground reaction force on the body, world x (forward), y (left), z (up); in
+  flight it is the force the motion would need from the ground (the flight constraint makes it
+  zero: non-zero flight values mark an unconverged solution, they are not hidden)
+- ``zmp_m`` (N, 2), ground-plane zero-moment point x, y (NaN in flight)
+- ``com_m`` (N, 3), whole-body centre of mass
+  (second step of grf/zmp/com: y → −y, positions x + step length)
+- ``summary``: a JSON-ready dict (see ``summary_keys`` in ``from_step``), including the control
+  points ``x`` so a loaded solution can warm-start another solve.
+
+``save(dir)`` writes ``summary.json``, ``trajectory.csv`` (17 significant digits: ``load`` gives
+identical arrays) and ``plots/*.png`` atomically: everything goes into a hidden temporary directory
+beside the target, which is renamed into place only when complete.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drake_runner.errors import InputError
+
+SAMPLE_RATE_HZ = 250.0            # ≥ 200 Hz as issue 4 asks
+GRAVITY_M_S2 = 9.81
+NUM_BASE = 6
+GRF_COLUMNS = ("grf_x_N", "grf_y_N", "grf_z_N")
+ZMP_COLUMNS = ("zmp_x_m", "zmp_y_m")
+COM_COLUMNS = ("com_x_m", "com_y_m", "com_z_m")
+PLOT_FILES = ("knee_torque.png", "grf.png", "stick_figure.png")
+
+
+def support_body_at(t_s: float, timing, tol: float = 1e-9) -> str | None:
+    """The body carrying the ground reaction at time t of the step, by the rule of
+    ``running.formulation.build_running_step`` (rear foot to the end of mid-support, fore foot in
+    toe-off, none in flight)."""
+    _, t2, t_s_end, _ = timing.phase_boundaries_s()
+    if t_s < t2 - tol:
+        return "r_rearfoot"
+    if t_s < t_s_end - tol:
+        return "r_forefoot"
+    return None
+
+
+def _json_ready(value):
+    """Replace non-finite floats by None and numpy scalars/arrays by Python values (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(k): _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _json_ready(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+@dataclass
+class RunningSolution:
+    t_s: np.ndarray
+    q: np.ndarray
+    tau: np.ndarray
+    grf_N: np.ndarray
+    zmp_m: np.ndarray
+    com_m: np.ndarray
+    position_names: list[str]
+    tau_joint_names: list[str]
+    summary: dict[str, Any]
+    model: Any = field(default=None, repr=False, compare=False)   # HumanModel, when at hand
+
+    # -- construction ---------------------------------------------------------------------------
+    @classmethod
+    def from_step(cls, step, x: np.ndarray, *, result=None, case=None, start: str = "given x",
+                  sample_rate_hz: float = SAMPLE_RATE_HZ) -> "RunningSolution":
+        """Sample the step ``step`` (a ``RunningStep``) at control points ``x`` and mirror it into a
+        stride. ``result`` is the ``SolveResult`` that produced x, or None for an unsolved x (then
+        ``converged`` is False and ``iterations`` 0). ``case`` (a ``RunningCase``) is recorded."""
+        x = np.asarray(x, dtype=float)
+        model, timing, problem = step.model, step.timing, step.problem
+        evaluator = problem.evaluator
+        layout = evaluator.dynamics.layout
+        T, sl = timing.step_time_s, timing.step_length_m
+        n = int(math.ceil(T * sample_rate_hz))
+        t_step = np.linspace(0.0, T, n + 1)
+        q, v, vdot = evaluator.states(x, t_step)
+        y = np.array([evaluator.dynamics.evaluate(q[k], v[k], vdot[k], support_body_at(t, timing))
+                      for k, t in enumerate(t_step)])
+        tau = y[:, layout.slices["tau"]]
+        grf = y[:, layout.slices["grf_force_W"]]
+        M_O = y[:, layout.slices["grf_moment_O_W"]]
+        com = y[:, layout.slices["p_WCm"]]
+        in_support = np.array([support_body_at(t, timing) is not None for t in t_step])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zmp = np.column_stack([-M_O[:, 1] / grf[:, 2], M_O[:, 0] / grf[:, 2]])  # M_O = p × F + M_z ẑ
+        zmp[~in_support | ~(grf[:, 2] > 0)] = np.nan
+
+        # second step: the mirror image, one step length forward (drop its first sample: t = T twice)
+        shift = np.zeros(model.num_positions)
+        shift[0] = sl
+        flip = np.array([1.0, -1.0, 1.0])
+        t_all = np.r_[t_step, T + t_step[1:]]
+        q_all = np.vstack([q, model.mirror(q[1:]) + shift])
+        tau_all = np.vstack([tau, model.mirror(tau[1:])])[:, NUM_BASE:]
+        grf_all = np.vstack([grf, grf[1:] * flip])
+        zmp_all = np.vstack([zmp, np.column_stack([zmp[1:, 0] + sl, -zmp[1:, 1]])])
+        com_all = np.vstack([com, com[1:] * flip + np.array([sl, 0.0, 0.0])])
+
+        names = list(model.position_names)
+        joints = names[NUM_BASE:]
+        body_weight = model.total_mass_kg * GRAVITY_M_S2
+        knees = [joints.index("r_knee_flexion"), joints.index("l_knee_flexion")]
+        terms = {k: float(v) for k, v in problem.objective_terms(x).items()}
+        solver = case.solver.solver if case is not None else (
+            "none" if result is None else "unknown")
+        converged = bool(result is not None and result.converged)
+        summary: dict[str, Any] = {
+            "motion": "running",
+            "name": case.name if case is not None else "running",
+            "speed_mps": timing.speed_mps,
+            "step_length_m": sl,
+            "step_time_s": T,
+            "flight_time_s": timing.flight_time_s,
+            "support_time_s": timing.support_time_s,
+            "stride_time_s": 2 * T,
+            "sample_rate_hz": n / T,
+            "converged": converged,
+            "solved": result is not None and bool(result.stages),
+            "start": start,
+            "solver": solver,
+            # the solver's own iteration count (None = not reported: SNOPT through pydrake); the
+            # number of evaluated iterates (line-search trials included) is the measure of work then
+            "iterations": (None if result.iterations is None else int(result.iterations)) if result is not None else 0,
+            "evaluations": int(getattr(result, "evaluations", 0)) if result is not None else 0,
+            "stages": [vars(s).copy() for s in result.stages] if result is not None else [],
+            "objective": float(sum(terms.values())),
+            "objective_terms": terms,
+            "wall_time_s": float(result.wall_time_s) if result is not None else 0.0,
+            "total_mass_kg": model.total_mass_kg,
+            "body_weight_N": body_weight,
+            "peak_knee_torque_Nm": float(np.max(np.abs(tau_all[:, knees]))),
+            "peak_grf_N": {"vertical": float(np.max(grf_all[:, 2])), "forward": float(np.max(np.abs(grf_all[:, 0]))),
+                           "lateral": float(np.max(np.abs(grf_all[:, 1])))},
+            "active_constraints": problem.active_constraints(x),
+            "external_loads": [{"name": l.name, "segment": l.body_name, "force_N": l.f_W_N.tolist(),
+                                "point_m": l.p_BL_m.tolist()} for l in step.loads],
+        }
+        summary["peak_grf_bw"] = {k: v / body_weight for k, v in summary["peak_grf_N"].items()}
+        if not converged:
+            from drake_runner.problem import format_violation_report
+
+            tol = (case.solver.feasibility_tolerance if case is not None else 1e-6) * 10
+            violations = problem.violations(x, tol=tol)
+            summary["violations"] = [{"group": w.group, "amount": w.amount, "time_s": w.time_s, "label": w.label}
+                                     for w in violations]
+            summary["violation_report"] = format_violation_report(violations)
+        summary["num_control_points"] = evaluator.num_control_points
+        summary["active_coordinates"] = [names[i] for i in evaluator.active]
+        if case is not None:
+            summary["case"] = case.to_dict()
+        summary["x"] = x.tolist()
+        return cls(t_all, q_all, tau_all, grf_all, zmp_all, com_all, names, joints,
+                   _json_ready(summary), model)
+
+    # -- convenience ----------------------------------------------------------------------------
+    @property
+    def converged(self) -> bool:
+        return bool(self.summary["converged"])
+
+    @property
+    def x(self) -> np.ndarray:
+        """The control points of the solved step (warm start for a neighbouring case)."""
+        return np.asarray(self.summary["x"], dtype=float)
+
+    @property
+    def step_time_s(self) -> float:
+        return float(self.summary["step_time_s"])
+
+    def step_samples(self) -> slice:
+        """Samples of the solved (first) step, t ∈ [0, T]."""
+        return slice(0, int(np.searchsorted(self.t_s, self.step_time_s * (1 + 1e-12), side="right")))
+
+    def tau_of(self, joint: str) -> np.ndarray:
+        return self.tau[:, self.tau_joint_names.index(joint)]
+
+    def q_of(self, name: str) -> np.ndarray:
+        return self.q[:, self.position_names.index(name)]
+
+    def columns(self) -> list[str]:
+        return (["t_s"] + self.position_names + [f"tau_{j}_Nm" for j in self.tau_joint_names]
+                + list(GRF_COLUMNS) + list(ZMP_COLUMNS) + list(COM_COLUMNS))
+
+    def table(self) -> np.ndarray:
+        return np.column_stack([self.t_s, self.q, self.tau, self.grf_N, self.zmp_m, self.com_m])
+
+    def _model(self):
+        if self.model is None:
+            from drake_runner.running.case import case_from_dict
+
+            if "case" not in self.summary:
+                raise InputError("this solution records no case: pass the model to plot_stick_figure(model=...)")
+            self.model = case_from_dict(self.summary["case"], "summary.json case").build_model()
+        return self.model
+
+    # -- files ----------------------------------------------------------------------------------
+    def save(self, directory: str | Path, force: bool = False, plots: bool = True) -> Path:
+        """Write the results directory atomically; refuse an existing one unless ``force`` (which
+        only replaces an empty directory or a previous results directory)."""
+        target = Path(directory)
+        check_target(target, force)
+        parent = target.absolute().parent
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=parent))
+        try:
+            _write_trajectory(tmp / "trajectory.csv", self.columns(), self.table())
+            if plots:
+                _write_plots(self, tmp / "plots")
+            with open(tmp / "summary.json", "w") as f:       # last: a complete dir has a summary
+                json.dump(self.summary, f, indent=1, allow_nan=False)
+            if target.exists():
+                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
+                os.rename(target, old / "previous")
+                os.rename(tmp, target)
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.rename(tmp, target)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return target
+
+    @classmethod
+    def load(cls, directory: str | Path) -> "RunningSolution":
+        directory = Path(directory)
+        summary_path, csv_path = directory / "summary.json", directory / "trajectory.csv"
+        for p in (summary_path, csv_path):
+            if not p.is_file():
+                raise InputError(f"{directory}: not a results directory (no {p.name})")
+        summary = json.loads(summary_path.read_text())
+        with open(csv_path) as f:
+            header = f.readline().strip().split(",")
+        data = np.loadtxt(csv_path, delimiter=",", skiprows=1, ndmin=2)
+        if data.shape[1] != len(header) or header[0] != "t_s":
+            raise InputError(f"{csv_path}: {data.shape[1]} columns but {len(header)} names in the header")
+        tau_cols = [i for i, h in enumerate(header) if h.startswith("tau_") and h.endswith("_Nm")]
+        first_tau = tau_cols[0]
+        position_names = header[1:first_tau]
+        col = {h: i for i, h in enumerate(header)}
+        pick = lambda names: data[:, [col[n] for n in names]]
+        return cls(t_s=data[:, 0].copy(), q=data[:, 1:first_tau].copy(), tau=data[:, tau_cols].copy(),
+                   grf_N=pick(GRF_COLUMNS), zmp_m=pick(ZMP_COLUMNS), com_m=pick(COM_COLUMNS),
+                   position_names=position_names, tau_joint_names=[header[i][4:-3] for i in tau_cols],
+                   summary=summary)
+
+    # -- plots ----------------------------------------------------------------------------------
+    def _cycle_percent(self) -> np.ndarray:
+        return 100.0 * self.t_s / self.t_s[-1]
+
+    def plot_knee_torque(self):
+        """Knee flexion torque (N·m) of both legs over the gait cycle (right foot strike = 0 %)."""
+        fig, ax = _figure()
+        pct = self._cycle_percent()
+        ax.plot(pct, self.tau_of("r_knee_flexion"), "C0-", label="right knee")
+        ax.plot(pct, self.tau_of("l_knee_flexion"), "C1--", label="left knee")
+        ax.axvline(50.0, color="0.7", lw=0.8)
+        ax.set_xlabel("gait cycle (% of stride, from right foot strike)")
+        ax.set_ylabel("knee flexion torque (N·m)")
+        ax.set_title(self._title("knee torque"))
+        ax.legend()
+        ax.grid(alpha=0.3)
+        return fig
+
+    def plot_grf(self):
+        """The three ground reaction components (body weights) over the gait cycle."""
+        fig, axes = _figure(3, 1, sharex=True, figsize=(7, 7))
+        bw = float(self.summary.get("body_weight_N") or self.summary["total_mass_kg"] * GRAVITY_M_S2)
+        pct = self._cycle_percent()
+        for ax, i, label in zip(axes, (2, 0, 1), ("vertical (z)", "forward (x)", "lateral (y)")):
+            ax.plot(pct, self.grf_N[:, i] / bw, "k-")
+            ax.set_ylabel(f"{label} GRF (BW)")
+            ax.axvline(50.0, color="0.7", lw=0.8)
+            ax.grid(alpha=0.3)
+        axes[-1].set_xlabel("gait cycle (% of stride, from right foot strike)")
+        axes[0].set_title(self._title("ground reaction force"))
+        fig.tight_layout()
+        return fig
+
+    def plot_stick_figure(self, model=None, num_frames: int = 8, spacing_m: float = 0.3):
+        """Side view (x–z) snapshot strip over the stride, like thesis Fig 8.1: segments drawn
+        between body origins (and to the tips of end segments); right side dark, left side light.
+        Snapshot i is drawn ``i·spacing_m`` further forward than it is, to keep them apart."""
+        model = model or self._model()
+        plant = model.plant
+        context = plant.CreateDefaultContext()
+        segments = model.data.segments
+        has_child = {s.parent for s in segments.values() if s.parent}
+        fig, ax = _figure(figsize=(12, 3.5))
+        frames = np.linspace(0, len(self.t_s) - 1, num_frames).round().astype(int)
+        full = np.asarray(self.position_names) == np.asarray(model.position_names)
+        if not full.all():
+            raise InputError("the solution's coordinates do not match the model's position names")
+        for i, k in enumerate(frames):
+            plant.SetPositions(context, self.q[k])
+            X = {name: plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(name)) for name in segments}
+            dx = i * spacing_m
+            for name, seg in segments.items():
+                a = X[name].translation()
+                ends = []
+                if seg.parent:
+                    ends.append(X[seg.parent].translation())
+                if name not in has_child:   # end segment: draw to its tip
+                    ends.append(X[name].rotation().matrix() @ (np.asarray(seg.direction) * seg.length_m) + a)
+                color = "0.65" if name.startswith("l_") else ("C3" if name.startswith("r_") else "k")
+                for b in ends:
+                    ax.plot([a[0] + dx, b[0] + dx], [a[2], b[2]], "-", color=color, lw=1.6,
+                            zorder=1 if name.startswith("l_") else 2)
+            ax.text(X["head"].translation()[0] + dx, X["head"].translation()[2] + 0.3,
+                    f"{self.t_s[k]:.2f} s", ha="center", fontsize=7)
+        ax.axhline(0.0, color="0.4", lw=1.0)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m), snapshots offset for clarity")
+        ax.set_ylabel("z (m)")
+        ax.set_title(self._title("stride snapshots (right side red, left grey)"))
+        fig.tight_layout()
+        return fig
+
+    def _title(self, what: str) -> str:
+        state = "converged" if self.converged else "NOT CONVERGED"
+        return f"{self.summary.get('name', 'running')}: {what}, {self.summary['speed_mps']:g} m/s ({state})"
+
+
+def check_target(target: Path, force: bool) -> None:
+    """Refuse an existing ``target`` unless ``force``; even with ``force``, only an empty directory
+    or a previous results directory (one holding summary.json) may be replaced."""
+    target = Path(target)
+    if not target.exists() and not target.is_symlink():
+        return
+    if not force:
+        raise InputError(f"{target}: already exists; choose another --out or pass --force to replace it")
+    if not target.is_dir() or target.is_symlink():
+        raise InputError(f"{target}: exists and is not a directory; refusing to replace it")
+    if any(target.iterdir()) and not (target / "summary.json").is_file():
+        raise InputError(f"{target}: exists and is not a drake-runner results directory (no summary.json); "
+                         "refusing to replace it even with --force")
+
+
+def _figure(*grid, figsize=(7, 4), **kwargs):
+    """A figure and its axes without pyplot (no GUI backend, nothing to close; Jupyter shows it)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*grid, **kwargs)
+
+
+def _write_trajectory(path: Path, columns: list[str], table: np.ndarray) -> None:
+    np.savetxt(path, table, fmt="%.17g", delimiter=",", header=",".join(columns), comments="")
+
+
+def _write_plots(solution: RunningSolution, directory: Path) -> None:
+    directory.mkdir()
+    for name, make in zip(PLOT_FILES, (solution.plot_knee_torque, solution.plot_grf, solution.plot_stick_figure)):
+        make().savefig(directory / name, dpi=110)

@@ -1,0 +1,225 @@
+"""Physics of ``WholeBodyDynamics`` on the 55-DOF human, checked against Newton-Euler for the whole body.
+
+References are computed from the motion itself, independently of the inverse dynamics: the centre-of-
+mass acceleration a_Cm and the rate of the angular momentum about the world origin, dH_O/dt, are exact
+time derivatives (AutoDiffXd along q(t) = q + v·t + ½v̇·t², which is valid because q̇ = v for this
+model), cross-checked once against central finite differences. With gravity g = (0, 0, −9.81) m/s²
+and point loads f_L at p_WL:
+
+    F_grf = m·(a_Cm − g) − Σ f_L
+    M_grf_O = dH_O/dt − p_WCm × m·g − Σ p_WL × f_L
+"""
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+
+from drake_runner.dynamics.loads import PointLoad
+from drake_runner.dynamics.whole_body import TrackedPoint, WholeBodyDynamics
+from drake_runner.model.human import GRAVITY_M_S2, build_human
+
+G_W = np.array([0.0, 0.0, -GRAVITY_M_S2])
+SUPPORTS = ["r_rearfoot", "r_forefoot", "l_rearfoot", None]
+NUM_STATES = 4
+
+
+@pytest.fixture(scope="module")
+def model():
+    return build_human()
+
+
+@pytest.fixture(scope="module")
+def backpack():
+    """A 500 N backpack hanging behind and above the thorax origin (lever arm in the body frame)."""
+    return PointLoad("backpack", "thorax", np.array([0.0, 0.0, -500.0]), np.array([-0.15, 0.02, 0.10]))
+
+
+@pytest.fixture(scope="module")
+def dynamics(model, backpack):
+    points = [TrackedPoint(name, c.body_name, c.p_BC) for name, c in model.contact_points.items()]
+    points.append(TrackedPoint("r_hand_tip", "r_hand", np.array([0.03, -0.01, -0.08])))
+    return WholeBodyDynamics(model.plant, [backpack], points)
+
+
+@pytest.fixture(scope="module")
+def reference(model):
+    plant = model.plant.ToAutoDiffXd()
+    return plant, plant.CreateDefaultContext()
+
+
+def random_states(model, seed, n=NUM_STATES, scale_v=1.0, scale_vd=4.0):
+    """(q, v, v̇) near standing: joints and base angles perturbed by ~0.15 rad (kept in limits),
+    velocities ~1 rad/s or m/s, accelerations ~4 rad/s² or m/s²."""
+    rng = np.random.default_rng(seed)
+    q0 = model.standing_positions()
+    out = []
+    for _ in range(n):
+        q = q0 + 0.15 * rng.standard_normal(len(q0))
+        q[0:2] = rng.uniform(-1.0, 1.0, 2)
+        q[2] = q0[2] + 0.05 * rng.standard_normal()
+        q[6:] = np.clip(q[6:], model.q_lower[6:] + 1e-3, model.q_upper[6:] - 1e-3)
+        out.append((q, scale_v * rng.standard_normal(len(q0)), scale_vd * rng.standard_normal(len(q0))))
+    return out
+
+
+def com_acceleration_and_momentum_rate(reference, q, v, vd):
+    """a_Cm (m/s²), p_WCm (m) and dH_O/dt (N·m, angular momentum about the world origin) as exact
+    time derivatives along q(t) = q + v t + ½ v̇ t² at t = 0."""
+    plant, context = reference
+    plant.SetPositions(context, InitializeAutoDiff(q, v.reshape(-1, 1)).reshape(-1))
+    plant.SetVelocities(context, InitializeAutoDiff(v, vd.reshape(-1, 1)).reshape(-1))
+    v_Cm = plant.CalcCenterOfMassTranslationalVelocityInWorld(context)
+    H_O = plant.CalcSpatialMomentumInWorldAboutPoint(context, np.zeros(3)).rotational()
+    p_Cm = np.array([c.value() for c in plant.CalcCenterOfMassPositionInWorld(context)])
+    return ExtractGradient(v_Cm)[:, 0], p_Cm, ExtractGradient(H_O)[:, 0]
+
+
+def load_point_W(model, load, q):
+    context = model.plant.CreateDefaultContext()
+    model.plant.SetPositions(context, q)
+    X_WB = model.plant.GetBodyByName(load.body_name).EvalPoseInWorld(context)
+    return X_WB.translation() + X_WB.rotation().matrix() @ load.p_BL_m
+
+
+def _rel(a, b, scale):
+    return np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(np.linalg.norm(b), scale)
+
+
+def test_reference_derivatives_match_finite_differences(model, reference):
+    """The AutoDiff time derivatives used as references agree with central differences along the path."""
+    plant, context = model.plant, model.plant.CreateDefaultContext()
+
+    def v_Cm_and_H(t, q, v, vd):
+        plant.SetPositions(context, q + v * t + 0.5 * vd * t * t)
+        plant.SetVelocities(context, v + vd * t)
+        return (plant.CalcCenterOfMassTranslationalVelocityInWorld(context),
+                plant.CalcSpatialMomentumInWorldAboutPoint(context, np.zeros(3)).rotational())
+
+    assert plant.IsVelocityEqualToQDot()
+    h = 1e-4
+    for q, v, vd in random_states(model, seed=1, n=2):
+        a_Cm, _, dH = com_acceleration_and_momentum_rate(reference, q, v, vd)
+        (vp, Hp), (vm, Hm) = v_Cm_and_H(h, q, v, vd), v_Cm_and_H(-h, q, v, vd)
+        assert _rel((vp - vm) / (2 * h), a_Cm, 1.0) < 1e-6
+        assert _rel((Hp - Hm) / (2 * h), dH, 1.0) < 1e-6
+
+
+@pytest.mark.parametrize("support", SUPPORTS[:3])
+def test_base_rows_of_tau_vanish_with_support(model, dynamics, support):
+    tau = dynamics.layout.slices["tau"]
+    for q, v, vd in random_states(model, seed=2):
+        y = dynamics.evaluate(q, v, vd, support)
+        assert np.max(np.abs(y[tau][0:6])) < 1e-8, (support, y[tau][0:6])
+        assert np.max(np.abs(y[tau][6:])) > 1.0  # the joints do carry torque
+
+
+def test_flight_keeps_the_base_residual_in_tau(model, dynamics):
+    L = dynamics.layout.slices
+    for q, v, vd in random_states(model, seed=3):
+        y_flight = dynamics.evaluate(q, v, vd, None)
+        y_stance = dynamics.evaluate(q, v, vd, "r_rearfoot")
+        assert np.array_equal(y_flight[L["tau"]][0:6], y_flight[L["base_residual"]])
+        assert np.array_equal(y_flight[L["base_residual"]][0:3], y_flight[L["grf_force_W"]])
+        # the wrench channels do not depend on who supports; the torques do
+        for channel in ("base_residual", "grf_force_W", "grf_moment_O_W", "p_WQ", "v_WQ", "p_WCm"):
+            assert np.allclose(y_flight[L[channel]], y_stance[L[channel]], rtol=0, atol=1e-9), channel
+        assert not np.allclose(y_flight[L["tau"]][6:], y_stance[L["tau"]][6:])
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_ground_force_is_newtons_second_law(model, dynamics, reference, backpack, support):
+    m = model.total_mass_kg
+    F = dynamics.layout.slices["grf_force_W"]
+    for q, v, vd in random_states(model, seed=4):
+        a_Cm, _, _ = com_acceleration_and_momentum_rate(reference, q, v, vd)
+        expected = m * (a_Cm - G_W) - backpack.f_W_N
+        got = dynamics.evaluate(q, v, vd, support)[F]
+        assert _rel(got, expected, m * GRAVITY_M_S2) < 1e-6, (got, expected)
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_ground_moment_is_eulers_law_about_the_origin(model, dynamics, reference, backpack, support):
+    m = model.total_mass_kg
+    M = dynamics.layout.slices["grf_moment_O_W"]
+    for q, v, vd in random_states(model, seed=5):
+        _, p_Cm, dH_O = com_acceleration_and_momentum_rate(reference, q, v, vd)
+        p_WL = load_point_W(model, backpack, q)
+        expected = dH_O - np.cross(p_Cm, m * G_W) - np.cross(p_WL, backpack.f_W_N)
+        got = dynamics.evaluate(q, v, vd, support)[M]
+        assert _rel(got, expected, m * GRAVITY_M_S2 * 1.0) < 1e-6, (got, expected)
+
+
+def test_com_channel_is_drakes_com(model, dynamics, reference):
+    for q, v, vd in random_states(model, seed=6):
+        _, p_Cm, _ = com_acceleration_and_momentum_rate(reference, q, v, vd)
+        assert np.allclose(dynamics.evaluate(q, v, vd, None)[dynamics.layout.slices["p_WCm"]], p_Cm, atol=1e-12)
+
+
+def zmp_from_wrench(F, M_O):
+    """Ground point (x, y, 0) about which the ground wrench has no horizontal moment."""
+    return np.array([-M_O[1] / F[2], M_O[0] / F[2], 0.0])
+
+
+def test_zmp_has_zero_horizontal_moment(model, dynamics):
+    L = dynamics.layout.slices
+    for q, v, vd in random_states(model, seed=7):
+        y = dynamics.evaluate(q, v, vd, "r_rearfoot")
+        F, M_O = y[L["grf_force_W"]], y[L["grf_moment_O_W"]]
+        assert F[2] > 0.2 * model.total_mass_kg * GRAVITY_M_S2  # the ZMP is defined
+        p_Z = zmp_from_wrench(F, M_O)
+        M_Z = M_O - np.cross(p_Z, F)
+        assert np.max(np.abs(M_Z[0:2])) < 1e-9 * np.linalg.norm(M_O), M_Z
+
+
+def test_static_zmp_is_the_weighted_ground_projection(model, dynamics, backpack):
+    """At rest the ZMP is the weight-averaged ground projection of the COM and the load point."""
+    L = dynamics.layout.slices
+    q = model.standing_positions()
+    q[model.index("base_pitch")] = 0.1
+    q[model.index("r_hip_flexion")] = 0.3
+    zero = np.zeros_like(q)
+    y = dynamics.evaluate(q, zero, zero, "r_rearfoot")
+    F, M_O = y[L["grf_force_W"]], y[L["grf_moment_O_W"]]
+    W_body, W_load = model.total_mass_kg * GRAVITY_M_S2, -backpack.f_W_N[2]
+    assert np.allclose(F, [0.0, 0.0, W_body + W_load], rtol=0, atol=1e-9)
+    p_Cm, p_WL = y[L["p_WCm"]], load_point_W(model, backpack, q)
+    expected = (W_body * p_Cm[:2] + W_load * p_WL[:2]) / (W_body + W_load)
+    assert np.allclose(zmp_from_wrench(F, M_O)[:2], expected, rtol=0, atol=1e-12)
+
+
+def test_point_velocities_are_position_derivatives(model, dynamics):
+    layout = dynamics.layout
+    P, V = layout.slices["p_WQ"], layout.slices["v_WQ"]
+    h = 1e-6
+    for q, v, vd in random_states(model, seed=8):
+        y = dynamics.evaluate(q, v, vd, None)
+        fd = (dynamics.evaluate(q + h * v, v, vd, None)[P] - dynamics.evaluate(q - h * v, v, vd, None)[P]) / (2 * h)
+        for name in layout.point_names:
+            rows = layout.point_rows("v_WQ", name)
+            prow = layout.point_rows("p_WQ", name)
+            got = y[rows]
+            ref = fd[prow.start - P.start:prow.stop - P.start]
+            assert _rel(got, ref, 1.0) < 1e-6, (name, got, ref)
+        assert y[V].shape == y[P].shape == (3 * len(layout.point_names),)
+
+
+def test_point_positions_are_drake_kinematics(model, dynamics):
+    layout = dynamics.layout
+    q = random_states(model, seed=9, n=1)[0][0]
+    context = model.plant.CreateDefaultContext()
+    model.plant.SetPositions(context, q)
+    y = dynamics.evaluate(q, np.zeros_like(q), np.zeros_like(q), None)
+    for name in model.contact_points:
+        assert np.allclose(y[layout.point_rows("p_WQ", name)], model.p_WC(context, name), atol=1e-12)
+
+
+def test_autodiff_values_equal_double_values(model, dynamics):
+    """One code path for both scalars: AutoDiff values are the double values."""
+    from pydrake.autodiffutils import ExtractValue
+
+    for q, v, vd in random_states(model, seed=10, n=2):
+        seed = np.eye(len(q))[:, :3]
+        args = [InitializeAutoDiff(z, seed).reshape(-1) for z in (q, v, vd)]
+        for support in ("r_forefoot", None):
+            y_ad = ExtractValue(dynamics.evaluate(*args, support)).reshape(-1)
+            assert np.allclose(y_ad, dynamics.evaluate(q, v, vd, support), rtol=1e-12, atol=1e-9)

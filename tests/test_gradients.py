@@ -1,0 +1,170 @@
+"""Exact derivatives of a small running problem: every path-constraint family's Jacobian and every
+goal's gradient against central finite differences, and the Drake ``MathematicalProgram`` wrapper
+(float and AutoDiffXd evaluation) against the value path.
+
+Error measure: max|J − J_fd| / max(1, max|J_fd|), with a fourth-order (Richardson) central
+difference so truncation stays far below the 1e-6 tolerance.
+"""
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+from drake_runner.model.human import build_human
+from drake_runner.running.formulation import RunningSettings, build_running_step
+from drake_runner.running.template import running_template
+
+TOL = 1e-6
+H = 1e-4  # control-point units (rad or m)
+EXPECTED_FAMILIES = {
+    "foot contact (placement and no slip)", "ground penetration and clearance", "ZMP in support region",
+    "unilateral contact and friction cone", "zero ground wrench in flight", "joint torque limits",
+}
+
+
+@pytest.fixture(scope="module")
+def step():
+    model = build_human()
+    return build_running_step(model, RunningSettings(speed_mps=3.0, num_control_points=6, points_per_interval=0))
+
+
+@pytest.fixture(scope="module")
+def x0(step):
+    """The template's control points plus small random noise (no symmetric or degenerate point)."""
+    ev = step.problem.evaluator
+    q = running_template(step.model, step.timing, ev.grid.times_s, ev.q_fixed, 0.0)
+    x = ev.motion.fit(ev.grid.times_s, q[:, ev.active]).ravel()
+    return x + 0.01 * np.random.default_rng(0).standard_normal(x.shape)
+
+
+def _values(problem, x):
+    """Every path constraint's stacked values and every goal's value at x (one shared evaluation)."""
+    ev = problem.evaluator
+    return ([c.stacked(ev, x, False)[0] for c in problem.path_constraints],
+            [np.array([g.value_and_gradient(ev, x, False)[0]]) for g in problem.goals])
+
+
+@pytest.fixture(scope="module")
+def finite_differences(step, x0):
+    """Fourth-order central differences of every path constraint and goal, column by column."""
+    problem = step.problem
+    n = len(x0)
+    cons, goals = _values(problem, x0)
+    J_c = [np.zeros((len(c), n)) for c in cons]
+    J_g = [np.zeros((1, n)) for _ in goals]
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = H
+        f = {s: _values(problem, x0 + s * e) for s in (-2, -1, 1, 2)}
+        for J, which in ((J_c, 0), (J_g, 1)):
+            for j in range(len(J)):
+                d1 = f[1][which][j] - f[-1][which][j]
+                d2 = f[2][which][j] - f[-2][which][j]
+                J[j][:, i] = (8 * d1 - d2) / (12 * H)
+    return J_c, J_g
+
+
+def _error(J, J_fd):
+    return float(np.max(np.abs(J - J_fd), initial=0.0) / max(1.0, np.max(np.abs(J_fd), initial=0.0)))
+
+
+def test_every_family_is_present_and_nonempty(step):
+    problem = step.problem
+    assert {c.group for c in problem.path_constraints} == EXPECTED_FAMILIES
+    assert all(len(c.samples) for c in problem.path_constraints)
+    assert {g.name for g in problem.goals} == {"torque_squared", "impulse_squared"}
+
+
+def test_path_constraint_jacobians(step, x0, finite_differences):
+    problem, ev = step.problem, step.problem.evaluator
+    J_c, _ = finite_differences
+    errors = {}
+    for c, J_fd in zip(problem.path_constraints, J_c):
+        value, J = c.stacked(ev, x0, True)
+        assert J.shape == J_fd.shape == (len(value), ev.num_variables)
+        assert np.max(np.abs(J_fd)) > 1e-3, c.group  # a real test: the rows do depend on x
+        errors[c.group] = _error(J, J_fd)
+    assert max(errors.values()) < TOL, errors
+
+
+def test_goal_gradients(step, x0, finite_differences):
+    problem, ev = step.problem, step.problem.evaluator
+    _, J_g = finite_differences
+    for goal, J_fd in zip(problem.goals, J_g):
+        f, g = goal.value_and_gradient(ev, x0, True)
+        assert f == pytest.approx(goal.value_and_gradient(ev, x0, False)[0], rel=1e-14)
+        assert g.shape == (ev.num_variables,)
+        assert np.max(np.abs(J_fd)) > 1e-3, goal.name
+        assert _error(g[None, :], J_fd) < TOL, (goal.name, _error(g[None, :], J_fd))
+
+
+def test_jacobian_request_does_not_change_values(step, x0):
+    """Double and AutoDiff evaluations agree, and the per-x cache never serves another x."""
+    ev = step.problem.evaluator
+    x, other = x0 + 1e-7, x0 + 2e-7
+    y_plain = ev.evaluate(x, False).y.copy()
+    y_other = ev.evaluate(other, True).y.copy()
+    assert not np.array_equal(y_plain, y_other)
+    y_jac = ev.evaluate(x, True).y
+    assert np.allclose(y_jac, y_plain, rtol=1e-12, atol=1e-9)
+    assert np.array_equal(ev.evaluate(x, False).y, y_jac)  # served from the Jacobian evaluation
+    assert np.allclose(ev.evaluate(other, False).y, y_other, rtol=1e-12, atol=1e-9)
+
+
+def _binding_columns(binding, xvars):
+    index = {v.get_id(): i for i, v in enumerate(xvars)}
+    return np.array([index[v.get_id()] for v in binding.variables()], dtype=int)
+
+
+def _family(description: str) -> str:
+    """Constraint group of a binding description ("group" or "group @ t=...s")."""
+    return description.split(" @ ")[0]
+
+
+def test_drake_program_wrapper(step, x0):
+    """Drake's view of the constraints and costs: float Eval is the value path; AutoDiff Eval carries
+    the exact Jacobian (also through a non-identity seed, the chain rule J·dx) over the binding's
+    variables, and the bindings of one family stacked in order are that family's rows."""
+    problem = step.problem
+    ev = problem.evaluator
+    prog, xvars = problem.build_program(True)
+    bindings = prog.generic_constraints()
+    assert {_family(b.evaluator().get_description()) for b in bindings} == EXPECTED_FAMILIES
+    rng = np.random.default_rng(1)
+    for c in problem.path_constraints:
+        value, J = c.stacked(ev, x0, True)
+        lo, hi = c.stacked_bounds()
+        mine = [b for b in bindings if _family(b.evaluator().get_description()) == c.group]
+        got_value, got_J, got_seeded, got_lo, got_hi = [], [], [], [], []
+        seed_full = rng.standard_normal((len(x0), 3))
+        for binding in mine:
+            cols = _binding_columns(binding, xvars)
+            e = binding.evaluator()
+            got_value.append(e.Eval(x0[cols]))
+            out = e.Eval(InitializeAutoDiff(x0[cols]).reshape(-1))
+            assert np.allclose(ExtractValue(out).reshape(-1), got_value[-1], rtol=0, atol=1e-12)
+            full = np.zeros((len(got_value[-1]), len(x0)))
+            full[:, cols] = ExtractGradient(out)
+            got_J.append(full)
+            out = e.Eval(InitializeAutoDiff(x0[cols], seed_full[cols]).reshape(-1))
+            got_seeded.append(ExtractGradient(out))
+            got_lo.append(e.lower_bound())
+            got_hi.append(e.upper_bound())
+        assert np.allclose(np.concatenate(got_value), value, rtol=0, atol=1e-12), c.group
+        assert np.array_equal(np.concatenate(got_lo), lo) and np.array_equal(np.concatenate(got_hi), hi)
+        # exact: outside a binding's variables the value path's Jacobian is zero
+        assert np.allclose(np.vstack(got_J), J, rtol=0, atol=1e-10), c.group
+        assert np.allclose(np.vstack(got_seeded), J @ seed_full, rtol=1e-12, atol=1e-9), c.group
+
+    costs = prog.generic_costs()
+    assert [b.evaluator().get_description() for b in costs] == [g.name for g in problem.goals]
+    for binding, goal in zip(costs, problem.goals):
+        cols = _binding_columns(binding, xvars)
+        f, g = goal.value_and_gradient(ev, x0, True)
+        s = problem.objective_scale
+        assert binding.evaluator().Eval(x0[cols])[0] == pytest.approx(s * f, rel=1e-14)
+        out = binding.evaluator().Eval(InitializeAutoDiff(x0[cols]).reshape(-1))
+        assert ExtractValue(out)[0, 0] == pytest.approx(s * f, rel=1e-14)
+        full = np.zeros(len(x0))
+        full[cols] = ExtractGradient(out)[0]
+        assert np.allclose(full, s * g, rtol=1e-12, atol=1e-12)

@@ -1,0 +1,142 @@
+"""Running case files: the shipped cases load; every bad field is refused with one exact line."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from drake_runner.errors import InputError
+from drake_runner.running.case import load_case
+
+CASES = Path(__file__).resolve().parent.parent / "examples" / "cases"
+SEGMENTS = ("pelvis, spine1, spine2, spine3, thorax, neck, head, r_clavicle, l_clavicle, r_upper_arm, "
+            "l_upper_arm, r_forearm, l_forearm, r_hand, l_hand, r_thigh, l_thigh, r_shank, l_shank, r_talus, "
+            "l_talus, r_rearfoot, l_rearfoot, r_forefoot, l_forefoot")
+
+GOOD = '''motion = "running"
+[settings]
+speed_mps = 3.0
+[[loads]]
+segment = "r_hand"
+point_m = [0.0, 0.0, -0.08]
+weight_N = 18.52
+'''
+
+# (name, text replacing/adding to GOOD, exact message after "<file>: ")
+BAD = [
+    ("unknown top key", 'speed = 3\n' + GOOD,
+     "unknown key 'speed': allowed keys in the top level are motion, name, description, settings, subject, "
+     "model, loads, solver"),
+    ("unknown settings key", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nsped_mps = 3.0"),
+     "unknown key 'settings.sped_mps': allowed keys in [settings] are speed_mps, level, level2, foot_offset_m, "
+     "friction_coefficient, clearance_m, torque_weight, impulse_weight, impact_fraction, no_slip, "
+     "num_control_points, points_per_interval, freeze_set, objective_scale"),
+    ("missing speed", GOOD.replace("speed_mps = 3.0", "level = 0.001"),
+     "missing key 'settings.speed_mps': required in [settings]"),
+    ("speed zero", GOOD.replace("speed_mps = 3.0", "speed_mps = 0.0"),
+     "settings.speed_mps = 0.0: allowed 0 < speed_mps ≤ 6.67 m/s (Eq 7.1 holds up to 400 m/min)"),
+    ("speed negative", GOOD.replace("speed_mps = 3.0", "speed_mps = -3"),
+     "settings.speed_mps = -3: allowed 0 < speed_mps ≤ 6.67 m/s (Eq 7.1 holds up to 400 m/min)"),
+    ("speed too high", GOOD.replace("speed_mps = 3.0", "speed_mps = 7.0"),
+     "settings.speed_mps = 7.0: allowed 0 < speed_mps ≤ 6.67 m/s (Eq 7.1 holds up to 400 m/min)"),
+    ("speed as string", GOOD.replace("speed_mps = 3.0", 'speed_mps = "3 m/s"'),
+     "settings.speed_mps = '3 m/s': must be a number"),
+    ("speed without flight", GOOD.replace("speed_mps = 3.0", "speed_mps = 0.1"),
+     "settings.speed_mps = 0.1: outside the running gait formulas' range (speed_mps = 0.1: gives flight time "
+     "-0.0028 s outside (0, step time 1.7302 s); running needs a flight phase)"),
+    ("level out of range", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nlevel = 0.01"),
+     "settings.level = 0.01: allowed -0.001 ≤ level ≤ 0.001"),
+    ("control points float", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nnum_control_points = 8.0"),
+     "settings.num_control_points = 8.0: must be an integer"),
+    ("control points too few", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nnum_control_points = 4"),
+     "settings.num_control_points = 4: allowed integer ≥ 5"),
+    ("no_slip choice", GOOD.replace("speed_mps = 3.0", 'speed_mps = 3.0\nno_slip = "never"'),
+     "settings.no_slip = 'never': allowed values are 'strike', 'all'"),
+    ("bool as number", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\ntorque_weight = true"),
+     "settings.torque_weight = True: must be a number"),
+    ("negative weight", GOOD.replace("weight_N = 18.52", "weight_N = -18.52"),
+     "loads[0].weight_N = -18.52: allowed 0 ≤ weight_N ≤ 5000 N (a weight; use force_N for other directions)"),
+    ("unknown segment", GOOD.replace('"r_hand"', '"right_hand"'),
+     f"loads[0].segment = 'right_hand': allowed segments are {SEGMENTS}"),
+    ("weight and force", GOOD.replace("weight_N = 18.52", "weight_N = 18.52\nforce_N = [0, 0, -18.52]"),
+     "loads[0]: give exactly one of weight_N (a weight ≥ 0 N, acting downwards) or force_N ([x, y, z] N, "
+     "world frame)"),
+    ("point of two numbers", GOOD.replace("[0.0, 0.0, -0.08]", "[0.0, -0.08]"),
+     "loads[0].point_m = [0.0, -0.08]: must be a list of 3 finite numbers [x, y, z] in m (body frame)"),
+    ("unknown load key", GOOD.replace("weight_N = 18.52", "weight_N = 18.52\nmass_kg = 1.9"),
+     "unknown key 'loads[0].mass_kg': allowed keys in [loads[0]] are name, segment, point_m, weight_N, force_N"),
+    ("unknown joint", GOOD + '[model.joint_limit_overrides_deg]\nr_knee = [10.0, 71.0]\n',
+     "unknown joint 'r_knee' in model.joint_limit_overrides_deg: allowed are the body joints (e.g. "
+     "r_knee_flexion) or Q01..Q49; see `drake-runner model`"),
+    ("override reversed", GOOD + '[model.joint_limit_overrides_deg]\nr_knee_flexion = [71.0, 10.0]\n',
+     "model.joint_limit_overrides_deg.r_knee_flexion = [71.0, 10.0]: allowed -360 ≤ lower < upper ≤ 360 deg"),
+    ("limit set", GOOD + '[model]\nlimit_set = "sprinting"\n',
+     "model.limit_set = 'sprinting': allowed values are 'running', 'upper_body', 'walking'"),
+    ("torque scale", GOOD + '[model]\ntorque_scale = 0\n',
+     "model.torque_scale = 0: allowed 0 < torque_scale ≤ 10"),
+    ("stature", GOOD + '[subject]\nstature_m = 177\n',
+     "subject.stature_m = 177: allowed 1 ≤ stature_m ≤ 2.3 m"),
+    ("solver name", GOOD + '[solver]\nname = "knitro"\n',
+     "solver.name = 'knitro': allowed values are 'snopt', 'ipopt'"),
+    ("solver stages", GOOD + '[solver]\nstages = ["optimal", "fast"]\n',
+     "solver.stages = ['optimal', 'fast']: allowed: a list of distinct 'feasible', 'optimal' (in solve order)"),
+    ("motion", GOOD.replace('"running"', '"walking"', 1),
+     "motion = 'walking': allowed values are 'running'"),
+]
+
+
+@pytest.mark.parametrize("text, message", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
+def test_bad_case_is_refused_with_one_exact_line(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        load_case(path)
+    assert str(info.value) == f"{path}: {message}"
+    assert "\n" not in str(info.value)
+
+
+def test_not_toml_and_missing_file(tmp_path):
+    path = tmp_path / "broken.toml"
+    path.write_text("motion = running\n")
+    with pytest.raises(InputError, match=r"broken\.toml: not valid TOML"):
+        load_case(path)
+    with pytest.raises(InputError, match=r"nothere\.toml: cannot read the case file"):
+        load_case(tmp_path / "nothere.toml")
+
+
+def test_good_case_defaults_and_units(tmp_path):
+    path = tmp_path / "good.toml"
+    path.write_text(GOOD + '[model.joint_limit_overrides_deg]\nr_knee_flexion = [10, 71]\n')
+    case = load_case(path)
+    assert case.name == "good" and case.settings.speed_mps == 3.0 and case.settings.impulse_weight == 0.5
+    assert case.loads[0].force_N == (0.0, 0.0, -18.52) and case.loads[0].name == "load0"
+    lo, hi = case.joint_limit_overrides_rad()["r_knee_flexion"]
+    assert lo == pytest.approx(math.radians(10)) and hi == pytest.approx(math.radians(71))
+    faster = case.with_settings(speed_mps=3.5)
+    assert faster.settings.speed_mps == 3.5 and faster.loads == case.loads
+    with pytest.raises(InputError, match=r"settings\.speed_mps = 9\.0"):
+        case.with_settings(speed_mps=9.0)
+
+
+def test_shipped_cases():
+    cases = {p.stem: load_case(p) for p in sorted(CASES.glob("running_*.toml"))}
+    assert set(cases) == {"running_3.0", "running_3.5", "running_4.0", "running_backpack_500N", "running_armor"}
+    for name, speed in (("running_3.0", 3.0), ("running_3.5", 3.5), ("running_4.0", 4.0)):
+        assert cases[name].settings.speed_mps == speed
+        assert sorted((l.segment, l.force_N) for l in cases[name].loads) == [
+            ("l_hand", (0.0, 0.0, -18.52)), ("r_hand", (0.0, 0.0, -18.52))]
+    backpack = {l.segment: l for l in cases["running_backpack_500N"].loads}
+    assert backpack["thorax"].force_N == (0.0, 0.0, -500.0) and backpack["thorax"].point_m[0] < 0
+    armor = cases["running_armor"]
+    assert armor.joint_limit_overrides_deg == {"r_knee_flexion": (10.0, 71.0), "l_knee_flexion": (10.0, 71.0)}
+    plates = [l for l in armor.loads if l.name.startswith("plate")]
+    assert sorted(l.segment for l in plates) == ["l_shank", "l_thigh", "r_shank", "r_thigh"]
+    assert all(l.force_N == (0.0, 0.0, -3.19) and l.point_m[0] < 0 for l in plates)
+    model = armor.build_model()
+    assert math.degrees(model.q_upper[model.index("r_knee_flexion")]) == pytest.approx(71.0)
+    for case in cases.values():   # thesis ch. 8 defaults
+        s = case.settings
+        assert (s.level, s.level2, s.torque_weight, s.impulse_weight, s.impact_fraction) == (
+            0.001, 0.0001, 1.0, 0.5, 0.1)
