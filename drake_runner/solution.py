@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from drake_runner.errors import InputError
+from drake_runner.running.formulation import support_body_at
 
 SAMPLE_RATE_HZ = 250.0            # ≥ 200 Hz as issue 4 asks
 GRAVITY_M_S2 = 9.81
@@ -46,18 +47,6 @@ GRF_COLUMNS = ("grf_x_N", "grf_y_N", "grf_z_N")
 ZMP_COLUMNS = ("zmp_x_m", "zmp_y_m")
 COM_COLUMNS = ("com_x_m", "com_y_m", "com_z_m")
 PLOT_FILES = ("knee_torque.png", "grf.png", "stick_figure.png")
-
-
-def support_body_at(t_s: float, timing, tol: float = 1e-9) -> str | None:
-    """The body carrying the ground reaction at time t of the step, by the rule of
-    ``running.formulation.build_running_step`` (rear foot to the end of mid-support, fore foot in
-    toe-off, none in flight)."""
-    _, t2, t_s_end, _ = timing.phase_boundaries_s()
-    if t_s < t2 - tol:
-        return "r_rearfoot"
-    if t_s < t_s_end - tol:
-        return "r_forefoot"
-    return None
 
 
 def _json_ready(value):
@@ -106,13 +95,13 @@ class RunningSolution:
         n = int(math.ceil(T * sample_rate_hz))
         t_step = np.linspace(0.0, T, n + 1)
         q, v, vdot = evaluator.states(x, t_step)
-        y = np.array([evaluator.dynamics.evaluate(q[k], v[k], vdot[k], support_body_at(t, timing))
+        y = np.array([evaluator.dynamics.evaluate(q[k], v[k], vdot[k], support_body_at(timing, t))
                       for k, t in enumerate(t_step)])
         tau = y[:, layout.slices["tau"]]
         grf = y[:, layout.slices["grf_force_W"]]
         M_O = y[:, layout.slices["grf_moment_O_W"]]
         com = y[:, layout.slices["p_WCm"]]
-        in_support = np.array([support_body_at(t, timing) is not None for t in t_step])
+        in_support = np.array([support_body_at(timing, t) is not None for t in t_step])
         with np.errstate(divide="ignore", invalid="ignore"):
             zmp = np.column_stack([-M_O[:, 1] / grf[:, 2], M_O[:, 0] / grf[:, 2]])  # M_O = p × F + M_z ẑ
         zmp[~in_support | ~(grf[:, 2] > 0)] = np.nan

@@ -32,6 +32,7 @@ class SolveOptions:
     stages: tuple[str, ...] = ("feasible", "optimal")
     progress_period_s: float = 2.0
     verbose: bool = True
+    extra: tuple[tuple[str, object], ...] = ()   # raw solver options, e.g. (("Hessian full memory", 1),)
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -102,6 +103,8 @@ def _configure(options: SolveOptions, log_path: str):
         opts.SetOption(sid, "Major optimality tolerance", options.optimality_tolerance)
         opts.SetOption(sid, "Major iterations limit", options.max_iterations)
         opts.SetOption(sid, "Iterations limit", 100000)
+        for key, value in options.extra:
+            opts.SetOption(sid, key, value)
         return SnoptSolver(), opts
     sid = IpoptSolver().solver_id()
     opts.SetOption(sid, "tol", options.optimality_tolerance)
@@ -110,6 +113,8 @@ def _configure(options: SolveOptions, log_path: str):
     opts.SetOption(sid, "print_level", 0)
     opts.SetOption(sid, "output_file", log_path)
     opts.SetOption(sid, "file_print_level", 3)
+    for key, value in options.extra:
+        opts.SetOption(sid, key, value)
     return IpoptSolver(), opts
 
 

@@ -118,7 +118,11 @@ class _ScalarModel:
 class WholeBodyDynamics:
     """Two-step ground-reaction inverse dynamics of a floating-base plant (float and AutoDiffXd)."""
 
-    def __init__(self, plant: MultibodyPlant, loads: list[PointLoad], points: list[TrackedPoint]):
+    def __init__(self, plant: MultibodyPlant, loads: list[PointLoad], points: list[TrackedPoint],
+                 with_dynamics: bool = True):
+        """``with_dynamics=False`` gives a kinematics-only evaluator (tracked points and COM; the
+        torque and wrench channels are zero) for cheap kinematic stages."""
+        self.with_dynamics = with_dynamics
         if has_floating_base(plant):
             starts = [plant.GetJointByName(n).position_start() for n in BASE_JOINT_NAMES]
             if starts != list(range(6)):
@@ -140,6 +144,9 @@ class WholeBodyDynamics:
         plant, context = m.plant, m.context
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
+        if not self.with_dynamics:
+            zero = 0.0 * np.asarray(v)  # same scalar type and derivative size as the state
+            return self._pack(m, context, zero, zero[:6], zero[:3], zero[:3])
 
         forces = MultibodyForces_[scalar](plant)
         if m.rotation_joints:

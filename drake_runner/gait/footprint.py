@@ -12,6 +12,10 @@ PARTS = ("heel", "ball", "toe")
 SIDES = ("center", "medial", "lateral")
 
 
+def _cross2(a, b) -> float:
+    return a[0] * b[1] - a[1] * b[0]
+
+
 def convex_hull_ccw(points_xy: np.ndarray) -> np.ndarray:
     """Vertices of the convex hull of 2-D points, counter-clockwise seen from above (monotone chain)."""
     pts = sorted(map(tuple, np.round(np.asarray(points_xy, float), 12)))
@@ -21,7 +25,7 @@ def convex_hull_ccw(points_xy: np.ndarray) -> np.ndarray:
     def half(seq):
         out = []
         for p in seq:
-            while len(out) >= 2 and np.cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
+            while len(out) >= 2 and _cross2(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
                 out.pop()
             out.append(p)
         return out

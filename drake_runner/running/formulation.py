@@ -28,7 +28,9 @@ from drake_runner.constraints.selection import Row, selection_constraint
 from drake_runner.constraints.symmetry import mirror_symmetry
 from drake_runner.costs.effort import TorqueEffort
 from drake_runner.costs.impulse import StrikeImpulse
+from drake_runner.costs.tracking import ReferenceTracking
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
+from drake_runner.errors import InputError
 from drake_runner.dynamics.loads import PointLoad
 from drake_runner.dynamics.whole_body import TrackedPoint, WholeBodyDynamics
 from drake_runner.gait.running_timing import RunningTiming, running_timing
@@ -77,16 +79,50 @@ class RunningStep:
     loads: list[PointLoad]
     support_bodies: list[str | None]
     strike_sample: int
+    kinematic_groups: tuple[str, ...] = ("foot contact (placement and no slip)",
+                                         "ground penetration and clearance")
+
+    def kinematic_problem(self, q_reference: np.ndarray) -> PredictionProblem:
+        """The cold start's warm-up: the same spline, contact, clearance, symmetry and joint
+        limits, no dynamics, nearest to ``q_reference`` (num_samples × num_active at the grid
+        times). Its solution satisfies every kinematic condition of the running step."""
+        full = self.problem.evaluator
+        dynamics = WholeBodyDynamics(self.model.plant, self.loads, full.dynamics.points, with_dynamics=False)
+        evaluator = GridEvaluator(dynamics, full.motion, full.grid, full.active, full.q_fixed,
+                                  self.support_bodies)
+        kinematic = [c for c in self.problem.path_constraints if c.group in self.kinematic_groups]
+        return PredictionProblem(evaluator, [ReferenceTracking(evaluator, q_reference)], kinematic,
+                                 self.problem.linear_constraints, self.problem.x_lower,
+                                 self.problem.x_upper, self.problem.bound_labels, objective_scale=1.0)
+
+
+def support_body_at(timing: RunningTiming, t_s: float, tol: float = 1e-9) -> str | None:
+    """The body that carries the ground reaction at time t of the step: the right rear foot up to
+    the end of mid-support, the right fore foot in toe-off, none from toe-off on (flight)."""
+    _, t2, toe_off, _ = timing.phase_boundaries_s()
+    if t_s < t2 - tol:
+        return "r_rearfoot"
+    return "r_forefoot" if t_s < toe_off - tol else None
 
 
 def _knots(timing: RunningTiming, num_control_points: int) -> list[float]:
-    """Interior knots with toe-off as a knot: support and flight get their own polynomial pieces
-    (spans shared out by duration, at least one in flight)."""
+    """Interior knots with every phase boundary (end of strike, end of mid-support, toe-off) as a
+    knot, so each sub-phase has its own polynomial pieces; the spans are shared out by duration
+    (at least one per phase)."""
+    t1, t2, t_s, T = timing.phase_boundaries_s()
+    bounds = [0.0, t1, t2, t_s, T]
     n_spans = num_control_points - 3
-    t_s, T = timing.support_time_s, timing.step_time_s
-    n_flight = min(max(1, round(n_spans * timing.flight_time_s / T)), n_spans - 1)
-    n_support = n_spans - n_flight
-    return list(np.linspace(0, t_s, n_support + 1)[1:]) + list(np.linspace(t_s, T, n_flight + 1)[1:-1])
+    if n_spans < 4:
+        raise InputError(f"num_control_points = {num_control_points}: the running step needs at least 7 "
+                         "(one cubic span per phase)")
+    durations = np.diff(bounds)
+    spans = np.ones(4, dtype=int)
+    for _ in range(n_spans - 4):  # give each further span to the phase with the longest pieces
+        spans[np.argmax(durations / spans)] += 1
+    knots = []
+    for a, b, n in zip(bounds[:-1], bounds[1:], spans):
+        knots += list(np.linspace(a, b, n + 1)[1:])
+    return knots[:-1]
 
 
 def build_running_step(model: HumanModel, settings: RunningSettings,
@@ -98,7 +134,7 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
     times = grid.times_s
     tol = 1e-9
 
-    support_bodies = ["r_rearfoot" if t < t2 - tol else "r_forefoot" if t < t_s - tol else None for t in times]
+    support_bodies = [support_body_at(timing, t) for t in times]
     points = [TrackedPoint(f"{s}_{p}", model.contact_points[f"{s}_{p}"].body_name,
                            model.contact_points[f"{s}_{p}"].p_BC) for s in "rl" for p in FOOT_POINTS]
     dynamics = WholeBodyDynamics(model.plant, list(loads), points)
@@ -114,6 +150,10 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
     def pos(point, axis, value, label, k, kind="p_WQ"):
         return Row(layout.point_rows(kind, point).start + XYZ.index(axis), value, value, label)
 
+    # Equalities (contact placement, zero flight wrench) hold at the knots only: between knots a
+    # spline-valued condition has no more freedom than its knot values, so more equality rows
+    # there would be (nearly) linearly dependent. Inequalities use the whole grid.
+    knot_samples = {grid.index_of(t) for t in motion.knots_s}
     contact_rows: dict[int, list[Row]] = {}
     clearance_rows: dict[int, list[Row]] = {}
     for k, t in enumerate(times):
@@ -123,19 +163,18 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
                         ("r_ball_center", "y"), ("r_ball_center", "z"), ("r_heel_medial", "z")]
                 if t >= t1 - tol:
                     spec.append(("r_toe_center", "z"))
-            else:
-                spec = []
-            if t >= t2 - tol:
-                spec += [s for s in [("r_ball_center", "x"), ("r_ball_center", "y"), ("r_ball_center", "z"),
-                                     ("r_ball_medial", "x"), ("r_ball_medial", "z")] if s not in spec]
+            else:  # toe-off after t₂ (at t₂ the flat foot already implies the hinge: no duplicates)
+                spec = [("r_ball_center", "x"), ("r_ball_center", "y"), ("r_ball_center", "z"),
+                        ("r_ball_medial", "x"), ("r_ball_medial", "z")]
             rows = []
             for point, axis in spec:
                 target = footprint.p_W[point.split("_", 1)[1]][XYZ.index(axis)]
                 rows.append(pos(point, axis, target, f"{point} {axis} on footprint", k))
                 if settings.no_slip == "all" or k == 0:
                     rows.append(pos(point, axis, 0.0, f"{point} v{axis} = 0 (no slip)", k, "v_WQ"))
-            contact_rows[k] = rows
-            fixed = {p for p, a in spec if a == "z"}
+            if k in knot_samples:
+                contact_rows[k] = rows
+            fixed = {p for p, a in spec if a == "z"} if k in knot_samples else set()
             clearance_rows[k] = [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, 0.0, np.inf,
                                      f"r_{p} above ground") for p in FOOT_POINTS if f"r_{p}" not in fixed]
         else:  # right foot swinging
@@ -155,7 +194,7 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
                "toe_off": footprint.region("toe_off")}
     polygons = {int(k): regions["strike" if times[k] < t1 - tol else "mid" if times[k] < t2 - tol else "toe_off"]
                 for k in support}
-    flight = grid.indices_in(t_s, T)
+    flight = [k for k in grid.indices_in(t_s, T) if k in knot_samples]
 
     tau_scale = np.r_[np.zeros(6), np.ones(model.num_positions - 6)]
     constraints = [

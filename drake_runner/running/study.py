@@ -23,7 +23,7 @@ from drake_runner.running.case import RunningCase, load_case
 from drake_runner.running.formulation import build_running_step
 from drake_runner.running.template import running_template
 from drake_runner.solution import RunningSolution
-from drake_runner.solve import solve
+from drake_runner.solve import SolveOptions, solve
 
 FIT_SAMPLES_PER_CONTROL_POINT = 10
 
@@ -53,6 +53,19 @@ class RunningStudy:
         times = self._fit_times()
         return self._fit(times, running_template(self.model, self.step.timing, times, ev.q_fixed, 0.0))
 
+    def kinematic_warm_up(self, progress: bool = True):
+        """The cold start's first stage: the template made kinematically exact (footprints, no
+        slip at strike, clearance, symmetry, joint limits) by the nearest motion to it, without
+        dynamics — about a second with SNOPT. Returns its ``SolveResult``."""
+        ev = self.problem.evaluator
+        q_reference = running_template(self.model, self.step.timing, ev.grid.times_s, ev.q_fixed, 0.0)
+        problem = self.step.kinematic_problem(q_reference[:, ev.active])
+        options = SolveOptions(solver="snopt", stages=("optimal",), verbose=progress)
+        result = solve(problem, self.initial_guess(), options)
+        for stage in result.stages:
+            stage.stage = "kinematic warm-up"
+        return result
+
     def warm_start_from(self, solution: RunningSolution) -> np.ndarray:
         """Control points from a previous solution: its x as is when it solved the same spline
         (same step time, control points and active set), else its first step's q(t) refitted here,
@@ -80,8 +93,10 @@ class RunningStudy:
     def solve(self, x0: np.ndarray | RunningSolution | None = None, progress: bool = True) -> RunningSolution:
         """Solve from ``x0``: None → cold start (template); a ``RunningSolution`` → warm start;
         an array → those control points. ``progress`` prints the solver's progress to stderr."""
+        warm_up = None
         if x0 is None:
-            x_start, start = self.initial_guess(), "cold (kinematic template)"
+            warm_up = self.kinematic_warm_up(progress)
+            x_start, start = warm_up.x, "cold (kinematic template, then kinematic warm-up)"
         elif isinstance(x0, RunningSolution):
             x_start, start = self.warm_start_from(x0), f"warm (from {x0.summary.get('name', 'a solution')})"
         else:
@@ -91,6 +106,9 @@ class RunningStudy:
                                  f"{self.problem.num_variables} control-point values")
         options = dataclasses.replace(self.case.solver, verbose=progress)
         result = solve(self.problem, x_start, options)
+        if warm_up is not None:
+            result.stages[:0] = warm_up.stages
+            result.wall_time_s += warm_up.wall_time_s
         return RunningSolution.from_step(self.step, result.x, result=result, case=self.case, start=start)
 
     def unsolved(self, x: np.ndarray | None = None) -> RunningSolution:

@@ -1,0 +1,30 @@
+"""Tracking a reference motion: the goal of the kinematic warm-up stage of a cold start."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_runner.dynamics.grid_evaluator import GridEvaluator
+
+
+class ReferenceTracking:
+    """f = Σ_k w_k |q_active(t_k) − q_ref(t_k)|², rad²·s (metres for base translations); q is
+    linear in x, so value and gradient come straight from the basis matrices."""
+
+    name = "reference_tracking"
+
+    def __init__(self, evaluator: GridEvaluator, q_reference: np.ndarray, weight: float = 1.0):
+        """``q_reference``: (num_samples, num_active) positions at the grid times."""
+        self.B = evaluator.basis.value
+        self.w = evaluator.grid.weights_s
+        self.q_ref = np.asarray(q_reference, float)
+        self.weight = weight
+
+    def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
+        P = evaluator.control_points(x)
+        r = self.B @ P.T - self.q_ref                    # (num_samples, num_active)
+        f = self.weight * float(np.sum(self.w[:, None] * r ** 2))
+        if not with_gradient:
+            return f, None
+        g = 2.0 * self.weight * (r * self.w[:, None]).T @ self.B   # (num_active, num_control_points)
+        return f, g.ravel()
