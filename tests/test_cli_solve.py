@@ -20,7 +20,7 @@ TINY = '''motion = "running"
 name = "tiny"
 [settings]
 speed_mps = 3.0
-num_control_points = 6
+num_control_points = 7
 points_per_interval = 0
 [solver]
 stages = []

@@ -44,7 +44,7 @@ def _problem(evaluator, end_hip_rad):
     lower, upper = np.full((7, m), -1.0), np.full((7, m), 1.0)
     lower[:, 0] = upper[:, 0] = 0.0              # start at rest pose...
     lower[6, -1], upper[6, -1] = end_hip_rad, end_hip_rad
-    flight = zero_wrench_in_flight(evaluator.dynamics.layout, range(evaluator.grid.num_samples),
+    flight = zero_wrench_in_flight(evaluator.dynamics.layout, {k: 0.0 for k in range(evaluator.grid.num_samples)},
                                    MASS_KG * 9.81, 1.0)
     effort = TorqueEffort(np.r_[np.zeros(6), 1.0])
     labels = [f"q{i} cp{j}" for i in range(7) for j in range(m)]

@@ -25,7 +25,7 @@ EXPECTED_FAMILIES = {
 @pytest.fixture(scope="module")
 def step():
     model = build_human()
-    return build_running_step(model, RunningSettings(speed_mps=3.0, num_control_points=6, points_per_interval=0))
+    return build_running_step(model, RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0))
 
 
 @pytest.fixture(scope="module")

@@ -31,7 +31,7 @@ BAD = [
      "model, loads, solver"),
     ("unknown settings key", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nsped_mps = 3.0"),
      "unknown key 'settings.sped_mps': allowed keys in [settings] are speed_mps, level, level2, foot_offset_m, "
-     "friction_coefficient, clearance_m, torque_weight, impulse_weight, impact_fraction, no_slip, "
+     "friction_coefficient, clearance_m, flight_wrench_tolerance_bw, contact_sag_m, torque_weight, impulse_weight, impact_fraction, no_slip, "
      "num_control_points, points_per_interval, freeze_set, objective_scale"),
     ("missing speed", GOOD.replace("speed_mps = 3.0", "level = 0.001"),
      "missing key 'settings.speed_mps': required in [settings]"),
@@ -51,7 +51,7 @@ BAD = [
     ("control points float", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nnum_control_points = 8.0"),
      "settings.num_control_points = 8.0: must be an integer"),
     ("control points too few", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nnum_control_points = 4"),
-     "settings.num_control_points = 4: allowed integer ≥ 5"),
+     "settings.num_control_points = 4: allowed integer ≥ 7"),
     ("no_slip choice", GOOD.replace("speed_mps = 3.0", 'speed_mps = 3.0\nno_slip = "never"'),
      "settings.no_slip = 'never': allowed values are 'strike', 'all'"),
     ("bool as number", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\ntorque_weight = true"),

@@ -14,7 +14,7 @@ from drake_runner.running.study import RunningStudy
 from drake_runner.solution import PLOT_FILES, RunningSolution
 
 TINY = {"motion": "running", "name": "tiny",
-        "settings": {"speed_mps": 3.0, "num_control_points": 6, "points_per_interval": 0},
+        "settings": {"speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0},
         "loads": [{"name": "pack", "segment": "thorax", "point_m": [-0.15, 0.0, 0.14], "weight_N": 100.0}],
         "solver": {"stages": []}}
 ISSUE_4_KEYS = {"speed_mps", "step_length_m", "step_time_s", "flight_time_s", "converged", "solver", "iterations",
@@ -119,11 +119,12 @@ def test_warm_start_from_loaded_solution(tmp_path, study, solution):
 
 
 def test_short_solve_reports_what_happened(study):
-    """One SNOPT major iteration: stages and iterations recorded, never claimed converged."""
+    """Cold start (kinematic warm-up) then one SNOPT major iteration: stages recorded, never
+    claimed converged."""
     case = case_from_dict({**TINY, "solver": {"max_iterations": 1, "stages": ["feasible"]}}, "tiny.toml")
     sol = RunningStudy(case).solve(progress=False)
     s = sol.summary
-    assert s["solved"] is True and len(s["stages"]) == 1 and s["stages"][0]["stage"] == "feasible"
+    assert s["solved"] is True and [st["stage"] for st in s["stages"]] == ["kinematic warm-up", "feasible"]
     assert s["converged"] is False and "violations" in s and s["wall_time_s"] > 0
     assert s["solver"] == "snopt" and s["evaluations"] >= 1
     assert s["iterations"] is None or s["iterations"] >= 0        # SNOPT via pydrake reports none

@@ -18,7 +18,7 @@ from drake_runner.problem import LinearConstraint
 from drake_runner.running.formulation import RunningSettings, build_running_step
 from drake_runner.running.template import running_template
 
-SETTINGS = RunningSettings(speed_mps=3.0, num_control_points=6, points_per_interval=0)
+SETTINGS = RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0)
 
 
 def _template_x(step):

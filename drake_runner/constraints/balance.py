@@ -44,15 +44,16 @@ def zmp_in_polygon(layout: SampleLayout, polygons_W: dict[int, np.ndarray],
                                 scale=1.0 / body_weight_N)
 
 
-def zero_wrench_in_flight(layout: SampleLayout, samples, body_weight_N: float,
+def zero_wrench_in_flight(layout: SampleLayout, tolerance: dict[int, float], body_weight_N: float,
                           body_length_m: float) -> LinearGridConstraint:
-    """No ground, so the virtual branch carries nothing: all six base residuals vanish.
-    Forces are scaled by body weight, moments by body weight × ``body_length_m``."""
+    """No ground, so the virtual branch carries nothing: each of the six base residuals lies within
+    ``tolerance[k]`` of zero at sample k (0 for an exact equality). Forces are scaled by body
+    weight, moments by body weight × ``body_length_m``."""
     base = layout.slices["base_residual"]
     names = ["force x", "force y", "force z", "moment yaw", "moment pitch", "moment roll"]
     weights = [1.0] * 3 + [1.0 / body_length_m] * 3
-    rows = {int(k): [Row(base.start + i, 0.0, 0.0, f"flight wrench {n}", w)
-                     for i, (n, w) in enumerate(zip(names, weights))] for k in samples}
+    rows = {int(k): [Row(base.start + i, -tol * body_weight_N, tol * body_weight_N, f"flight wrench {n}", w)
+                     for i, (n, w) in enumerate(zip(names, weights))] for k, tol in tolerance.items()}
     return selection_constraint("zero ground wrench in flight", layout.size, rows,
                                 scale=1.0 / body_weight_N)
 

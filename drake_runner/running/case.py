@@ -18,7 +18,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     impulse_weight = 0.5               # ≥ 0
     impact_fraction = 0.1              # Δt / support time, (0, 1]
     no_slip = "strike"                 # "strike" | "all"
-    num_control_points = 12            # integer ≥ 5 per DOF
+    num_control_points = 12            # integer ≥ 7 per DOF (one cubic span per running phase)
     points_per_interval = 2            # integer ≥ 0 grid points inside each knot interval
     freeze_set = "running"             # a freeze set of models/freeze_sets.toml
     objective_scale = 1e-4             # > 0
@@ -286,7 +286,7 @@ def case_from_dict(data: dict, source: str = "<case>") -> RunningCase:
     if "no_slip" in raw:
         values["no_slip"] = c.string("settings.no_slip", raw["no_slip"], ("strike", "all"))
     if "num_control_points" in raw:
-        values["num_control_points"] = c.integer("settings.num_control_points", raw["num_control_points"], 5)
+        values["num_control_points"] = c.integer("settings.num_control_points", raw["num_control_points"], 7)
     if "points_per_interval" in raw:
         values["points_per_interval"] = c.integer("settings.points_per_interval", raw["points_per_interval"], 0)
     if "freeze_set" in raw:

@@ -57,6 +57,8 @@ class RunningSettings:
     foot_offset_m: float = 0.01          # D_f: each foot's centre line from the running line
     friction_coefficient: float = 0.8
     clearance_m: float = 1e-3            # ε of thesis Eq 7.24
+    flight_wrench_tolerance_bw: float = 0.05  # |ground wrench| in flight between knots, body weights
+    contact_sag_m: float = 2e-3          # contacting points may dip this far between knots
     torque_weight: float = 1.0
     impulse_weight: float = 0.5
     impact_fraction: float = 0.1         # Δt of Eq 7.16 as a fraction of support time
@@ -150,9 +152,10 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
     def pos(point, axis, value, label, k, kind="p_WQ"):
         return Row(layout.point_rows(kind, point).start + XYZ.index(axis), value, value, label)
 
-    # Equalities (contact placement, zero flight wrench) hold at the knots only: between knots a
-    # spline-valued condition has no more freedom than its knot values, so more equality rows
-    # there would be (nearly) linearly dependent. Inequalities use the whole grid.
+    # Equalities (contact placement, zero flight wrench) hold at the knots: between knots a
+    # spline-valued condition has little more freedom than its knot values, so equality rows there
+    # would be (nearly) linearly dependent (measured: singular values down to 1e-14). Between
+    # knots the flight wrench is held within a band and the foot points above ground.
     knot_samples = {grid.index_of(t) for t in motion.knots_s}
     contact_rows: dict[int, list[Row]] = {}
     clearance_rows: dict[int, list[Row]] = {}
@@ -174,9 +177,12 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
                     rows.append(pos(point, axis, 0.0, f"{point} v{axis} = 0 (no slip)", k, "v_WQ"))
             if k in knot_samples:
                 contact_rows[k] = rows
-            fixed = {p for p, a in spec if a == "z"} if k in knot_samples else set()
-            clearance_rows[k] = [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, 0.0, np.inf,
-                                     f"r_{p} above ground") for p in FOOT_POINTS if f"r_{p}" not in fixed]
+            held = {p for p, a in spec if a == "z"}
+            clearance_rows[k] = [] if k in knot_samples else [
+                Row(layout.point_rows("p_WQ", p).start + 2, -settings.contact_sag_m, np.inf,
+                    f"{p} near ground between knots") for p in sorted(held)]
+            clearance_rows[k] += [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, 0.0, np.inf,
+                                      f"r_{p} above ground") for p in FOOT_POINTS if f"r_{p}" not in held]
         else:  # right foot swinging
             clearance_rows[k] = [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, settings.clearance_m,
                                      np.inf, f"r_{p} clears ground") for p in FOOT_POINTS]
@@ -194,7 +200,8 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
                "toe_off": footprint.region("toe_off")}
     polygons = {int(k): regions["strike" if times[k] < t1 - tol else "mid" if times[k] < t2 - tol else "toe_off"]
                 for k in support}
-    flight = [k for k in grid.indices_in(t_s, T) if k in knot_samples]
+    flight = {int(k): 0.0 if k in knot_samples else settings.flight_wrench_tolerance_bw
+              for k in grid.indices_in(t_s, T)}
 
     tau_scale = np.r_[np.zeros(6), np.ones(model.num_positions - 6)]
     constraints = [

@@ -94,9 +94,11 @@ class RunningStudy:
         """Solve from ``x0``: None → cold start (template); a ``RunningSolution`` → warm start;
         an array → those control points. ``progress`` prints the solver's progress to stderr."""
         warm_up = None
-        if x0 is None:
+        if x0 is None and self.case.solver.stages:
             warm_up = self.kinematic_warm_up(progress)
             x_start, start = warm_up.x, "cold (kinematic template, then kinematic warm-up)"
+        elif x0 is None:
+            x_start, start = self.initial_guess(), "cold (kinematic template)"
         elif isinstance(x0, RunningSolution):
             x_start, start = self.warm_start_from(x0), f"warm (from {x0.summary.get('name', 'a solution')})"
         else:
