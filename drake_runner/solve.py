@@ -56,6 +56,7 @@ class StageReport:
     wall_time_s: float
     objective: float
     max_violation: float
+    dynamics_time_s: float = 0.0   # part of wall_time_s spent evaluating dynamics and derivatives
 
 
 @dataclass
@@ -110,6 +111,11 @@ def _configure(options: SolveOptions, log_path: str):
     opts.SetOption(sid, "tol", options.optimality_tolerance)
     opts.SetOption(sid, "constr_viol_tol", options.feasibility_tolerance)
     opts.SetOption(sid, "max_iter", options.max_iterations)
+    # Stop at a point that stays acceptable (10× the tolerances) for 10 iterations: on the running
+    # problem IPOPT's quasi-Newton tail otherwise creeps for minutes at < 0.1 % objective change.
+    opts.SetOption(sid, "acceptable_tol", 10 * options.optimality_tolerance)
+    opts.SetOption(sid, "acceptable_constr_viol_tol", 10 * options.feasibility_tolerance)
+    opts.SetOption(sid, "acceptable_iter", 10)
     opts.SetOption(sid, "print_level", 0)
     opts.SetOption(sid, "output_file", log_path)
     opts.SetOption(sid, "file_print_level", 3)
@@ -140,7 +146,7 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
         fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
         os.close(fd)
         solver, opts = _configure(options, log_path)
-        evals0 = evaluator.num_evaluations
+        evals0, dyn0 = evaluator.num_evaluations, evaluator.dynamics_time_s
         t0 = time.perf_counter()
         out = solver.Solve(prog, x, opts)
         wall = time.perf_counter() - t0
@@ -153,12 +159,14 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
                              _iterations(log_path, options.solver),
                              evaluator.num_evaluations - evals0, wall,
                              sum(problem.objective_terms(x).values()),
-                             violations[0].amount if violations else 0.0)
+                             violations[0].amount if violations else 0.0,
+                             evaluator.dynamics_time_s - dyn0)
         os.unlink(log_path)
         result.stages.append(report)
         if options.verbose:
             print(f"  [{stage}] {status}: success={report.success} iterations={report.iterations} "
-                  f"evaluations={report.evaluations} wall={wall:.1f} s objective={report.objective:.6g} "
+                  f"evaluations={report.evaluations} wall={wall:.1f} s (dynamics {report.dynamics_time_s:.1f} s) "
+                  f"objective={report.objective:.6g} "
                   f"max violation={report.max_violation:.2e}", file=sys.stderr, flush=True)
         result.x, result.violations = x, violations
         if not report.success and stage == "feasible" and violations:

@@ -114,6 +114,13 @@ class LinearGridConstraint(GridConstraint):
     def labels(self, k):
         return self._labels[k]
 
+    def restricted_to(self, samples) -> "LinearGridConstraint":
+        """The same rows at the given subset of this constraint's samples only."""
+        keep = sorted(set(map(int, samples)) & set(map(int, self.samples)))
+        pick = lambda d: {k: d[k] for k in keep}
+        return LinearGridConstraint(self.group, keep, pick(self._A), pick(self._b), pick(self._lo),
+                                    pick(self._hi), pick(self._labels), self.scale)
+
 
 def _drake_function(fn):
     """Wrap fn(x, with_jacobian) -> (value, jacobian) as a function Drake calls with float or

@@ -13,6 +13,7 @@ solver iterate, and the solver sees the Jacobian's true sparsity.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,6 +61,7 @@ class GridEvaluator:
         self._cache: dict[int, tuple] = {}
         self.num_evaluations = 0          # evaluations of sample 0: one per solver iterate
         self.num_sample_evaluations = 0
+        self.dynamics_time_s = 0.0        # wall time spent in sample evaluations (with derivatives)
 
     def control_points(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=float).reshape(self.num_active, self.num_control_points)
@@ -86,6 +88,7 @@ class GridEvaluator:
         hit = self._cache.get(k)
         if hit is not None and np.array_equal(hit[0], x_k) and (hit[2] is not None or not with_jacobian):
             return hit[1], hit[2]
+        started = time.perf_counter()
         self.num_sample_evaluations += 1
         if k == 0:
             self.num_evaluations += 1
@@ -110,6 +113,7 @@ class GridEvaluator:
                  + G[:, na:2 * na, None] * b.d1[k, cols][None, None, :]
                  + G[:, 2 * na:, None] * b.d2[k, cols][None, None, :]).reshape(len(y), -1)
         self._cache[k] = (x_k.copy(), y, J)
+        self.dynamics_time_s += time.perf_counter() - started
         return y, J
 
     def evaluate(self, x: np.ndarray, with_jacobian: bool) -> GridValues:

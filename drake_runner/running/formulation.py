@@ -84,16 +84,21 @@ class RunningStep:
     kinematic_groups: tuple[str, ...] = ("foot contact (placement and no slip)",
                                          "ground penetration and clearance")
 
-    def kinematic_problem(self, q_reference: np.ndarray) -> PredictionProblem:
-        """The cold start's warm-up: the same spline, contact, clearance, symmetry and joint
-        limits, no dynamics, nearest to ``q_reference`` (num_samples × num_active at the grid
-        times). Its solution satisfies every kinematic condition of the running step."""
+    def kinematic_problem(self, q_reference: np.ndarray, acceleration_weight_s4: float = 1e-5) -> PredictionProblem:
+        """The cold start's warm-up: the same spline, contact and clearance at the knots,
+        symmetry and joint limits, no dynamics, nearest to ``q_reference`` (num_samples ×
+        num_active at the grid times). Only knot samples: the warm-up must be quick and robust
+        (the between-knot inequalities made it stall for some grids); the dynamic stage then
+        imposes everything."""
         full = self.problem.evaluator
         dynamics = WholeBodyDynamics(self.model.plant, self.loads, full.dynamics.points, with_dynamics=False)
         evaluator = GridEvaluator(dynamics, full.motion, full.grid, full.active, full.q_fixed,
                                   self.support_bodies)
-        kinematic = [c for c in self.problem.path_constraints if c.group in self.kinematic_groups]
-        return PredictionProblem(evaluator, [ReferenceTracking(evaluator, q_reference)], kinematic,
+        knots = [full.grid.index_of(t) for t in full.motion.knots_s]
+        kinematic = [c.restricted_to(knots) for c in self.problem.path_constraints
+                     if c.group in self.kinematic_groups]
+        goal = ReferenceTracking(evaluator, q_reference, acceleration_weight_s4=acceleration_weight_s4)
+        return PredictionProblem(evaluator, [goal], kinematic,
                                  self.problem.linear_constraints, self.problem.x_lower,
                                  self.problem.x_upper, self.problem.bound_labels, objective_scale=1.0)
 

@@ -1,0 +1,54 @@
+"""``drake-runner play DIR [--strides N] [--time-scale S] [--seconds N]``: watch a result in Meshcat.
+
+Records the stride (repeated ``--strides`` times) as a looping Meshcat animation
+(:func:`drake_runner.playback.record_playback`), prints the URL and keeps the server alive until
+Ctrl-C (or ``--seconds``). The animation autoplays and repeats; its slider is under "Open Controls →
+Animations" in the browser.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("play", help="play a results directory in Meshcat (browser), looping")
+    p.add_argument("dir", metavar="DIR", help="results directory (from drake-runner solve)")
+    p.add_argument("--strides", type=int, default=3, metavar="N", help="strides to run (default 3)")
+    p.add_argument("--time-scale", type=float, default=1.0, metavar="S",
+                   help="playback speed: 1 real time, 0.25 four times slower (default 1)")
+    p.add_argument("--seconds", type=float, default=None, metavar="N",
+                   help="keep serving N seconds, then exit (default: until Ctrl-C)")
+    p.add_argument("--port", type=int, default=None, metavar="P",
+                   help="Meshcat port (default: first free from 7000)")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from pydrake.geometry import Meshcat
+
+    from drake_runner.errors import InputError
+    from drake_runner.playback import record_playback
+    from drake_runner.solution import RunningSolution
+
+    if args.strides < 1:
+        raise InputError(f"--strides {args.strides}: must be an integer ≥ 1")
+    if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
+        raise InputError(f"--time-scale {args.time_scale}: must be a finite number > 0")
+    solution = RunningSolution.load(args.dir)
+    meshcat = Meshcat(args.port) if args.port is not None else Meshcat()
+    recording = record_playback(solution, meshcat, strides=args.strides, time_scale=args.time_scale)
+    s = solution.summary
+    status = "converged" if s.get("converged") else "NOT CONVERGED"
+    print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    print(f"{s.get('name', args.dir)} ({status}): {s.get('speed_mps', float('nan')):g} m/s, "
+          f"{recording.strides} stride(s), {recording.duration_s:.2f} s per loop at time scale "
+          f"{recording.time_scale:g}, {recording.num_frames} frames (looping)", flush=True)
+    if args.seconds is not None:
+        time.sleep(max(args.seconds, 0.0))
+    else:
+        print("press Ctrl-C to stop", flush=True)
+        while True:
+            time.sleep(1.0)
+    return 0

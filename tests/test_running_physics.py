@@ -1,0 +1,127 @@
+"""A real running prediction (3.0 m/s with the weapon, from a cold start) and the laws it must obey,
+checked on the solution sampled at 250 Hz over a stride — not on the optimiser's own numbers.
+
+This is the slow test of the suite (a few minutes): one cold-start solve, shared by every check.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_runner.physics_checks import distance_outside_polygon_m, impulse_balance, newton_residual_N
+from drake_runner.running.case import load_case
+from drake_runner.running.study import RunningStudy
+
+ROOT = Path(__file__).resolve().parent.parent
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def run():
+    study = RunningStudy(load_case(ROOT / "examples/cases/running_3.0.toml"))
+    solution = study.solve(progress=False)
+    return study, solution
+
+
+def _weights(study):
+    model = study.model
+    body_N = model.total_mass_kg * G
+    loads_W = sum(l.f_W_N for l in study.step.loads)
+    return body_N, loads_W
+
+
+def test_converged_from_cold_start(run):
+    _, sol = run
+    assert sol.summary["converged"], sol.summary.get("violation_report")
+    assert sol.summary["start"].startswith("cold")
+
+
+def test_impulse_balance_over_a_stride(run):
+    """∫F dt = (m g + loads)·T_stride vertically and 0 horizontally, each within 1 %."""
+    study, sol = run
+    body_N, loads_W = _weights(study)
+    total_weight_N = body_N - loads_W[2]
+    ib = impulse_balance(sol.t_s, sol.grf_N, total_weight_N)
+    assert abs(ib.vertical - 1.0) < 0.01, ib
+    assert abs(ib.forward) < 0.01 and abs(ib.lateral) < 0.01, ib
+
+
+def test_ground_reaction_is_newtons_law(run):
+    """GRF + loads = m·(a_COM − g) at every sample, a_COM from the sampled COM path itself (the
+    samples next to a strike, where the acceleration jumps, are left out)."""
+    study, sol = run
+    body_N, loads_W = _weights(study)
+    residual = newton_residual_N(sol.t_s, sol.com_m, sol.grf_N, study.model.total_mass_kg, loads_W)
+    T = sol.step_time_s
+    t_mid = sol.t_s[1:-1]
+    away = np.min(np.abs(t_mid[:, None] - np.array([0.0, T, 2 * T])[None, :]), axis=1) > 0.01
+    assert residual[away].max() < 0.02 * body_N
+
+
+def test_no_ground_wrench_in_flight(run):
+    """Zero at the knots; between them within the 5 % band plus interpolation (measured ≤ 8 %)."""
+    study, sol = run
+    body_N, _ = _weights(study)
+    phase = sol.t_s % sol.step_time_s
+    flight = phase > study.step.timing.support_time_s + 1e-9
+    assert np.abs(sol.grf_N[flight]).max() < 0.10 * body_N
+
+
+def test_support_forces_push_and_stay_in_the_friction_cone(run):
+    study, sol = run
+    body_N, _ = _weights(study)
+    phase = sol.t_s % sol.step_time_s
+    support = phase < study.step.timing.support_time_s - 1e-9
+    F = sol.grf_N[support]
+    assert F[:, 2].min() > -0.02 * body_N
+    mu = study.case.settings.friction_coefficient
+    horizontal = np.linalg.norm(F[:, :2], axis=1)
+    assert np.all(horizontal <= mu * np.maximum(F[:, 2], 0) + 0.05 * body_N)
+
+
+def test_zmp_inside_support_region(run):
+    study, sol = run
+    t1, t2, t_s, T = study.step.timing.phase_boundaries_s()
+    foot = study.step.footprint_right
+    k = np.flatnonzero((sol.t_s < t_s - 1e-9) & np.isfinite(sol.zmp_m[:, 0]))
+    worst = 0.0
+    for i in k:
+        t = sol.t_s[i]
+        region = foot.region("strike" if t < t1 else "mid" if t < t2 else "toe_off")
+        worst = max(worst, distance_outside_polygon_m(sol.zmp_m[i], region))
+    assert worst < 0.01, f"ZMP {worst * 1000:.1f} mm outside its support region"
+
+
+def test_feet_on_ground_and_never_below(run):
+    study, sol = run
+    model = study.model
+    context = model.plant.CreateDefaultContext()
+    lowest = np.inf
+    for q in sol.q[::2]:
+        model.plant.SetPositions(context, q)
+        lowest = min(lowest, min(model.p_WC(context, c)[2] for c in model.contact_points))
+    assert lowest > -study.case.settings.contact_sag_m - 5e-4
+
+
+def test_joint_limits_and_mirror_symmetry(run):
+    study, sol = run
+    model = study.model
+    q = sol.q
+    assert np.all(q[:, 6:] >= model.q_lower[6:] - 1e-9) and np.all(q[:, 6:] <= model.q_upper[6:] + 1e-9)
+    n = len(sol.t_s) // 2
+    shift = np.zeros(model.num_positions)
+    shift[0] = sol.summary["step_length_m"]
+    np.testing.assert_allclose(q[n], model.mirror(q[0]) + shift, atol=1e-6)
+
+
+def test_torque_limits_hold_on_the_grid(run):
+    """Exactly at the grid samples (where the constraint is imposed)."""
+    study, sol = run
+    problem = study.problem
+    c = next(c for c in problem.path_constraints if c.group == "joint torque limits")
+    values, _ = c.stacked(problem.evaluator, sol.x, False)
+    lo, hi = c.stacked_bounds()
+    assert np.all(values >= lo - 1e-5) and np.all(values <= hi + 1e-5)
