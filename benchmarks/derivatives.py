@@ -27,12 +27,10 @@ import platform
 import time
 
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
-from pydrake.multibody.math import SpatialForce_
-from pydrake.multibody.tree import MultibodyForces, MultibodyForces_
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.multibody.tree import MultibodyForces
 
 from drake_runner.dynamics.loads import PointLoad
-from drake_runner.dynamics.whole_body import _solve3
 from drake_runner.model.human import build_human
 from drake_runner.running.formulation import RunningSettings, build_running_step
 from drake_runner.running.template import running_template

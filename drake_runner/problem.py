@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
-from drake_runner.constraints.base import (GridConstraint, Violation, add_grid_constraint,
+from drake_runner.constraints.base import (GridConstraint, Violation, add_grid_constraints,
                                            add_grid_cost, excess_over_bounds)
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
@@ -50,9 +50,7 @@ class PredictionProblem:
             prog.AddBoundingBoxConstraint(self.x_lower, self.x_upper, x)
         for c in self.linear_constraints:
             prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
-        for c in self.path_constraints:
-            if len(c.samples):
-                add_grid_constraint(prog, self.evaluator, x, c)
+        add_grid_constraints(prog, self.evaluator, x, self.path_constraints)
         if with_goals:
             for goal in self.goals:
                 add_grid_cost(prog, self.evaluator, x, _Scaled(goal, self.objective_scale))

@@ -80,6 +80,23 @@ class RunningSolution:
     summary: dict[str, Any]
     model: Any = field(default=None, repr=False, compare=False)   # HumanModel, when at hand
 
+    # -- looking at it and handing it on ----------------------------------------------------------
+    def play(self, meshcat=None, **options):
+        """Record the stride (repeated) in Meshcat and return the ``PlaybackRecording``; options as
+        ``drake_runner.playback.record_playback`` (strides, time_scale, ...)."""
+        from drake_runner.playback import record_playback
+        return record_playback(self, meshcat, **options)
+
+    def to_mot(self, path, force: bool = False):
+        """Write the joint angles as an OpenSim ``.mot`` motion file (degrees)."""
+        from drake_runner.exports import write_mot
+        return write_mot(self, path, force=force)
+
+    def to_html(self, path, force: bool = False, **options):
+        """Write a self-contained HTML replay (Meshcat's static export)."""
+        from drake_runner.exports import write_html
+        return write_html(self, path, force=force, **options)
+
     # -- construction ---------------------------------------------------------------------------
     @classmethod
     def from_step(cls, step, x: np.ndarray, *, result=None, case=None, start: str = "given x",

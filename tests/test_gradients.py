@@ -116,45 +116,39 @@ def _binding_columns(binding, xvars):
     return np.array([index[v.get_id()] for v in binding.variables()], dtype=int)
 
 
-def _family(description: str) -> str:
-    """Constraint group of a binding description ("group" or "group @ t=...s")."""
-    return description.split(" @ ")[0]
-
-
 def test_drake_program_wrapper(step, x0):
-    """Drake's view of the constraints and costs: float Eval is the value path; AutoDiff Eval carries
-    the exact Jacobian (also through a non-identity seed, the chain rule J·dx) over the binding's
-    variables, and the bindings of one family stacked in order are that family's rows."""
+    """Drake's view of the constraints and costs: one binding per grid sample stacking the rows of
+    every family at that sample, over that sample's control points; float Eval is the value path,
+    AutoDiff Eval carries the exact Jacobian (also through a non-identity seed, J·dx)."""
     problem = step.problem
     ev = problem.evaluator
     prog, xvars = problem.build_program(True)
     bindings = prog.generic_constraints()
-    assert {_family(b.evaluator().get_description()) for b in bindings} == EXPECTED_FAMILIES
     rng = np.random.default_rng(1)
-    for c in problem.path_constraints:
-        value, J = c.stacked(ev, x0, True)
-        lo, hi = c.stacked_bounds()
-        mine = [b for b in bindings if _family(b.evaluator().get_description()) == c.group]
-        got_value, got_J, got_seeded, got_lo, got_hi = [], [], [], [], []
-        seed_full = rng.standard_normal((len(x0), 3))
-        for binding in mine:
-            cols = _binding_columns(binding, xvars)
-            e = binding.evaluator()
-            got_value.append(e.Eval(x0[cols]))
-            out = e.Eval(InitializeAutoDiff(x0[cols]).reshape(-1))
-            assert np.allclose(ExtractValue(out).reshape(-1), got_value[-1], rtol=0, atol=1e-12)
-            full = np.zeros((len(got_value[-1]), len(x0)))
-            full[:, cols] = ExtractGradient(out)
-            got_J.append(full)
-            out = e.Eval(InitializeAutoDiff(x0[cols], seed_full[cols]).reshape(-1))
-            got_seeded.append(ExtractGradient(out))
-            got_lo.append(e.lower_bound())
-            got_hi.append(e.upper_bound())
-        assert np.allclose(np.concatenate(got_value), value, rtol=0, atol=1e-12), c.group
-        assert np.array_equal(np.concatenate(got_lo), lo) and np.array_equal(np.concatenate(got_hi), hi)
-        # exact: outside a binding's variables the value path's Jacobian is zero
-        assert np.allclose(np.vstack(got_J), J, rtol=0, atol=1e-10), c.group
-        assert np.allclose(np.vstack(got_seeded), J @ seed_full, rtol=1e-12, atol=1e-9), c.group
+    seen_groups = set()
+    for binding in bindings:
+        t = float(binding.evaluator().get_description().split("s:")[0][2:])
+        k = ev.grid.index_of(t, tol=1e-4)
+        cols = _binding_columns(binding, xvars)
+        assert np.array_equal(np.sort(cols), ev.sample_variables(k))
+        families = [c for c in problem.path_constraints if k in set(map(int, c.samples))]
+        seen_groups |= {c.group for c in families}
+        parts = [c.sample_rows(ev, k, x0[ev.sample_variables(k)], True) for c in families]
+        value = np.concatenate([p[0] for p in parts])
+        J_k = np.vstack([p[1] for p in parts])
+        order = np.argsort(np.argsort(cols))       # binding columns vs sorted sample variables
+        e = binding.evaluator()
+        assert np.allclose(e.Eval(x0[cols]), value, rtol=0, atol=1e-12)
+        out = e.Eval(InitializeAutoDiff(x0[cols]).reshape(-1))
+        assert np.allclose(ExtractValue(out).reshape(-1), value, rtol=0, atol=1e-12)
+        assert np.allclose(ExtractGradient(out), J_k[:, order], rtol=0, atol=1e-10)
+        seed = rng.standard_normal((len(cols), 3))
+        out = e.Eval(InitializeAutoDiff(x0[cols], seed).reshape(-1))
+        assert np.allclose(ExtractGradient(out), J_k[:, order] @ seed, rtol=1e-12, atol=1e-9)
+        lo = np.concatenate([c.bounds(k)[0] for c in families])
+        hi = np.concatenate([c.bounds(k)[1] for c in families])
+        assert np.array_equal(e.lower_bound(), lo) and np.array_equal(e.upper_bound(), hi)
+    assert seen_groups == EXPECTED_FAMILIES
 
     costs = prog.generic_costs()
     assert [b.evaluator().get_description() for b in costs] == [g.name for g in problem.goals]

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from pydrake.math import RotationMatrix
 
 from drake_runner.model.human import build_human
 from drake_runner.model.mirror import mirror_name

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from drake_runner.cli import main
-from drake_runner.commands.export import TRANSLATIONS, read_mot, write_mot
+from drake_runner.exports import TRANSLATIONS, read_mot, write_mot
 from drake_runner.errors import InputError
 from drake_runner.playback import GRF_PATH, record_playback
 from drake_runner.running.case import case_from_dict

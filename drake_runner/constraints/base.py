@@ -101,12 +101,24 @@ class LinearGridConstraint(GridConstraint):
         super().__init__(group, samples)
         self._A, self._b, self._lo, self._hi, self._labels = A, b, lower, upper, labels
         self.scale = scale
+        self._columns: dict[int, np.ndarray] = {}
 
     def value(self, k, y):
         return self.scale * (self._A[k] @ y + self._b[k])
 
     def dvalue_dy(self, k, y):
         return self.scale * self._A[k]
+
+    def sample_rows(self, evaluator: GridEvaluator, k: int, x_k: np.ndarray, with_jacobian: bool):
+        """As the base class, but the Jacobian uses only the channels the rows read (A is sparse:
+        mostly selections), not a dense rows × layout product."""
+        y, dy = evaluator.sample(k, x_k, with_jacobian)
+        if not with_jacobian:
+            return self.value(k, y), None
+        cols = self._columns.get(k)
+        if cols is None:
+            cols = self._columns[k] = np.flatnonzero(np.any(self._A[k] != 0, axis=0))
+        return self.value(k, y), self.scale * (self._A[k][:, cols] @ dy[cols])
 
     def bounds(self, k):
         return self.scale * self._lo[k], self.scale * self._hi[k]
@@ -122,6 +134,11 @@ class LinearGridConstraint(GridConstraint):
                                     pick(self._hi), pick(self._labels), self.scale)
 
 
+def _is_identity(m: np.ndarray) -> bool:
+    n = m.shape[0]
+    return m.shape == (n, n) and np.count_nonzero(m) == n and bool(np.all(np.diagonal(m) == 1.0))
+
+
 def _drake_function(fn):
     """Wrap fn(x, with_jacobian) -> (value, jacobian) as a function Drake calls with float or
     AutoDiffXd arrays."""
@@ -131,25 +148,31 @@ def _drake_function(fn):
         xv = ExtractValue(x).reshape(-1)
         dx = ExtractGradient(x)
         value, jac = fn(xv, True)
-        grad = jac if dx.shape == (len(xv), len(xv)) and np.array_equal(dx, np.eye(len(xv))) else jac @ dx
+        grad = jac if _is_identity(dx) else jac @ dx
         return InitializeAutoDiff(np.atleast_1d(value), np.atleast_2d(grad)).reshape(-1)
     return wrapped
 
 
-def add_grid_constraint(prog, evaluator: GridEvaluator, x_vars, constraint: GridConstraint) -> list:
-    """Add ``constraint`` to ``prog``: one binding per sample, over only the control points that
-    sample depends on (the B-spline's local support), so the solver sees the sparsity."""
+def add_grid_constraints(prog, evaluator: GridEvaluator, x_vars, constraints: list[GridConstraint]) -> list:
+    """Add path constraints to ``prog``: one binding per grid sample holding the rows of every
+    family at that sample, over only the control points the sample depends on (the B-spline's
+    local support), so the solver sees the sparsity and pays one Python call per sample."""
     bindings = []
-    for k in constraint.samples:
-        k = int(k)
+    for k in range(evaluator.grid.num_samples):
+        families = [c for c in constraints if k in set(map(int, c.samples))]
+        if not families:
+            continue
 
-        def rows(x_k, jac, k=k):
-            return constraint.sample_rows(evaluator, k, x_k, jac)
+        def rows(x_k, jac, k=k, families=families):
+            parts = [c.sample_rows(evaluator, k, x_k, jac) for c in families]
+            values = np.concatenate([p[0] for p in parts])
+            return values, (np.vstack([p[1] for p in parts]) if jac else None)
 
-        lo, hi = constraint.bounds(k)
-        bindings.append(prog.AddConstraint(_drake_function(rows), lo, hi,
-                                           x_vars[evaluator.sample_variables(k)],
-                                           description=f"{constraint.group} @ t={evaluator.grid.times_s[k]:.4f}s"))
+        lo = np.concatenate([c.bounds(k)[0] for c in families])
+        hi = np.concatenate([c.bounds(k)[1] for c in families])
+        groups = ", ".join(c.group for c in families)
+        bindings.append(prog.AddConstraint(_drake_function(rows), lo, hi, x_vars[evaluator.sample_variables(k)],
+                                           description=f"t={evaluator.grid.times_s[k]:.4f}s: {groups}"))
     return bindings
 
 

@@ -34,7 +34,7 @@ from drake_runner.errors import InputError
 from drake_runner.dynamics.loads import PointLoad
 from drake_runner.dynamics.whole_body import TrackedPoint, WholeBodyDynamics
 from drake_runner.gait.running_timing import RunningTiming, running_timing
-from drake_runner.gait.footprint import Footprint, convex_hull_ccw
+from drake_runner.gait.footprint import Footprint
 from drake_runner.model.human import HumanModel
 from drake_runner.motion.bspline import BsplineMotion
 from drake_runner.motion.grid import TimeGrid
@@ -130,6 +130,22 @@ def _knots(timing: RunningTiming, num_control_points: int) -> list[float]:
     for a, b, n in zip(bounds[:-1], bounds[1:], spans):
         knots += list(np.linspace(a, b, n + 1)[1:])
     return knots[:-1]
+
+
+def _mirror_consistent(model: HumanModel, active, lower, upper):
+    """Joint bounds whose mirror image is within bounds too: the next step is the mirror of this
+    one, so a coordinate's range is intersected with its mirror partner's (sign-flipped for roll-
+    and yaw-like coordinates). Table 7.3 is not exactly symmetric (spine tilt Q04: −2.0024° to
+    2.0425°), and without this the mirrored step would leave the table's range."""
+    position = {int(i): a for a, i in enumerate(active)}
+    lo, hi = lower.copy(), upper.copy()
+    for a, i in enumerate(active):
+        b = position[int(model.mirror_permutation[i])]
+        if model.mirror_sign[i] > 0:
+            lo[a], hi[a] = max(lo[a], lower[b]), min(hi[a], upper[b])
+        else:
+            lo[a], hi[a] = max(lo[a], -upper[b]), min(hi[a], -lower[b])
+    return lo, hi
 
 
 def build_running_step(model: HumanModel, settings: RunningSettings,
@@ -232,6 +248,7 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
             lower[i], upper[i] = -2.0 * timing.step_length_m, 2.0 * timing.step_length_m
         elif name in BASE_RANGE:
             lower[i], upper[i] = BASE_RANGE[name]
+    lower, upper = _mirror_consistent(model, active, lower, upper)
     m = settings.num_control_points
     labels = [f"{model.joint_names[idx]} control point {j}" for idx in active for j in range(m)]
     problem = PredictionProblem(evaluator, goals, constraints, linear, np.repeat(lower, m),
