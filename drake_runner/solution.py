@@ -139,8 +139,8 @@ class RunningSolution:
         body_weight = model.total_mass_kg * GRAVITY_M_S2
         knees = [joints.index("r_knee_flexion"), joints.index("l_knee_flexion")]
         terms = {k: float(v) for k, v in problem.objective_terms(x).items()}
-        solver = case.solver.solver if case is not None else (
-            "none" if result is None else "unknown")
+        solver = (result.stages[-1].solver if result is not None and result.stages
+                  else case.solver.solver if case is not None else "none")
         converged = bool(result is not None and result.converged)
         summary: dict[str, Any] = {
             "motion": "running",

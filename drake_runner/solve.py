@@ -49,6 +49,7 @@ class StageReport:
     were evaluated, line-search trials included) is the measure of work."""
 
     stage: str
+    solver: str
     success: bool
     status: str
     iterations: int | None
@@ -155,7 +156,7 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
         status = (f"SNOPT info {details.info}" if options.solver == "snopt"
                   else f"IPOPT status {details.status}")
         violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
-        report = StageReport(stage, bool(out.is_success()), status,
+        report = StageReport(stage, options.solver, bool(out.is_success()), status,
                              _iterations(log_path, options.solver),
                              evaluator.num_evaluations - evals0, wall,
                              sum(problem.objective_terms(x).values()),

@@ -107,6 +107,11 @@ class RunningStudy:
                 raise InputError(f"x0 has shape {x_start.shape}: this problem has "
                                  f"{self.problem.num_variables} control-point values")
         options = dataclasses.replace(self.case.solver, verbose=progress)
+        if warm_up is None and x0 is not None and options.stages:
+            # A warm start is polished by SNOPT's active-set SQP, which exploits a nearby solution
+            # (3.0 → 3.1 m/s: 29 s); IPOPT's interior point pushes it back into the interior and
+            # took over 9 minutes for the same step.
+            options = dataclasses.replace(options, solver="snopt", stages=("optimal",))
         result = solve(self.problem, x_start, options)
         if warm_up is not None:
             result.stages[:0] = warm_up.stages
