@@ -70,8 +70,10 @@ class SolveResult:
 
     @property
     def iterations(self) -> int | None:
-        counts = [s.iterations for s in self.stages]
-        return None if any(c is None for c in counts) else sum(counts)
+        """Sum of the iteration counts the solvers report (IPOPT); 0 without stages, None when
+        only SNOPT (which reports none through pydrake) ran."""
+        counts = [s.iterations for s in self.stages if s.iterations is not None]
+        return sum(counts) if counts or not self.stages else None
 
     @property
     def evaluations(self) -> int:
