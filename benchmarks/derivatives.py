@@ -33,7 +33,6 @@ from pydrake.multibody.tree import MultibodyForces
 from drake_runner.dynamics.loads import PointLoad
 from drake_runner.model.human import build_human
 from drake_runner.running.formulation import RunningSettings, build_running_step
-from drake_runner.running.template import running_template
 
 BACKPACK = PointLoad("backpack", "thorax", np.array([0.0, 0.0, -500.0]), np.array([-0.15, 0.0, 0.1]))
 SUPPORT = "r_rearfoot"
@@ -118,7 +117,7 @@ def main():
     problem, ev = step.problem, step.problem.evaluator
     dynamics = ev.dynamics
     ns = ev.grid.num_samples
-    q_T = running_template(model, step.timing, ev.grid.times_s, ev.q_fixed, 0.0)
+    q_T = step.template(ev.grid.times_s)
     x0 = ev.motion.fit(ev.grid.times_s, q_T[:, ev.active]).ravel()
     Q, V, VD = ev.states(x0)
     k = 1  # a support sample (right rear foot) in the middle of the strike phase

@@ -14,15 +14,15 @@ import sys
 import time
 from pathlib import Path
 
-from drake_runner.running.case import load_case
-from drake_runner.running.study import RunningStudy
+from drake_runner.case import load_case
+from drake_runner.study import GaitStudy
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def _run(case, x0=None) -> tuple[object, float]:
     t0 = time.perf_counter()
-    solution = RunningStudy(case).solve(x0=x0, progress=True)
+    solution = GaitStudy(case).solve(x0=x0, progress=True)
     return solution, time.perf_counter() - t0
 
 

@@ -21,7 +21,8 @@ def check_file_target(path: Path, force: bool) -> None:
         raise InputError(f"{path}: already exists; choose another file or pass --force to replace it")
 
 
-def _write_atomically(path: Path, text: str) -> None:
+def write_text_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", dir=path.absolute().parent)
     try:
@@ -54,7 +55,7 @@ def write_mot(solution, path: str | Path, *, force: bool = False, name: str | No
     ``force``). Returns the path."""
     path = Path(path)
     check_file_target(path, force)
-    _write_atomically(path, mot_text(solution, name))
+    write_text_atomically(path, mot_text(solution, name))
     return path
 
 
@@ -129,5 +130,5 @@ def write_html(solution, path: str | Path, *, force: bool = False, strides: int 
                meshcat=None) -> Path:
     path = Path(path)
     check_file_target(path, force)
-    _write_atomically(path, html_text(solution, strides=strides, time_scale=time_scale, meshcat=meshcat))
+    write_text_atomically(path, html_text(solution, strides=strides, time_scale=time_scale, meshcat=meshcat))
     return path

@@ -1,4 +1,4 @@
-"""Meshcat playback of a :class:`~drake_runner.solution.RunningSolution`: a recorded animation.
+"""Meshcat playback of a :class:`~drake_runner.solution.GaitSolution`: a recorded animation.
 
 The solution covers one stride [0, 2T] (a step and its mirror). :func:`record_playback` repeats it
 ``strides`` times (stride k shifted forward by k·2·step_length on ``base_x`` and on every world x
@@ -75,7 +75,7 @@ class PlaybackRecording:
 
 def model_for_playback(solution):
     """The solution's human, built with a scene graph (from the case stored in ``summary.json``)."""
-    from drake_runner.running.case import case_from_dict
+    from drake_runner.case import case_from_dict
 
     if "case" not in solution.summary:
         raise InputError("this solution records no case: pass model=build_human(..., with_scene_graph=True)")

@@ -1,4 +1,4 @@
-"""``RunningSolution``: the predicted running stride as named arrays, with save / load / plots.
+"""``GaitSolution``: the predicted running or walking stride as named arrays, with save / load / plots.
 
 The solved problem is one step (right foot strike at t = 0 to left foot strike at T). The solution
 samples it at ``SAMPLE_RATE_HZ`` (≥ 200 Hz) and appends its mirror image shifted one step forward,
@@ -15,6 +15,8 @@ strike):
   zero: non-zero flight values mark an unconverged solution, they are not hidden)
 - ``zmp_m`` (N, 2), ground-plane zero-moment point x, y (NaN in flight)
 - ``com_m`` (N, 3), whole-body centre of mass
+- ``grf_feet_N`` (N, 6), each foot's share of ``grf_N``: right x, y, z then left x, y, z (in double
+  support split by the lever rule of walking paper Eqs 22-24; they sum to ``grf_N``)
   (second step of grf/zmp/com: y → −y, positions x + step length)
 - ``summary``: a JSON-ready dict (see ``summary_keys`` in ``from_step``), including the control
   points ``x`` so a loaded solution can warm-start another solve.
@@ -26,6 +28,7 @@ beside the target, which is renamed into place only when complete.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -37,8 +40,9 @@ from typing import Any
 
 import numpy as np
 
+from drake_runner.dynamics.whole_body import SharedSupport
 from drake_runner.errors import InputError
-from drake_runner.running.formulation import support_body_at
+from drake_runner.figures import new_figure, save_png
 
 SAMPLE_RATE_HZ = 250.0            # ≥ 200 Hz as issue 4 asks
 GRAVITY_M_S2 = 9.81
@@ -46,6 +50,7 @@ NUM_BASE = 6
 GRF_COLUMNS = ("grf_x_N", "grf_y_N", "grf_z_N")
 ZMP_COLUMNS = ("zmp_x_m", "zmp_y_m")
 COM_COLUMNS = ("com_x_m", "com_y_m", "com_z_m")
+FOOT_GRF_COLUMNS = tuple(f"grf_{side}_{axis}_N" for side in "rl" for axis in "xyz")
 PLOT_FILES = ("knee_torque.png", "grf.png", "stick_figure.png")
 
 
@@ -68,7 +73,7 @@ def _json_ready(value):
 
 
 @dataclass
-class RunningSolution:
+class GaitSolution:
     t_s: np.ndarray
     q: np.ndarray
     tau: np.ndarray
@@ -78,6 +83,7 @@ class RunningSolution:
     position_names: list[str]
     tau_joint_names: list[str]
     summary: dict[str, Any]
+    grf_feet_N: np.ndarray | None = None
     model: Any = field(default=None, repr=False, compare=False)   # HumanModel, when at hand
 
     # -- looking at it and handing it on ----------------------------------------------------------
@@ -100,10 +106,10 @@ class RunningSolution:
     # -- construction ---------------------------------------------------------------------------
     @classmethod
     def from_step(cls, step, x: np.ndarray, *, result=None, case=None, start: str = "given x",
-                  sample_rate_hz: float = SAMPLE_RATE_HZ) -> "RunningSolution":
+                  sample_rate_hz: float = SAMPLE_RATE_HZ) -> "GaitSolution":
         """Sample the step ``step`` (a ``RunningStep``) at control points ``x`` and mirror it into a
         stride. ``result`` is the ``SolveResult`` that produced x, or None for an unsolved x (then
-        ``converged`` is False and ``iterations`` 0). ``case`` (a ``RunningCase``) is recorded."""
+        ``converged`` is False and ``iterations`` 0). ``case`` (a ``GaitCase``) is recorded."""
         x = np.asarray(x, dtype=float)
         model, timing, problem = step.model, step.timing, step.problem
         evaluator = problem.evaluator
@@ -112,13 +118,14 @@ class RunningSolution:
         n = int(math.ceil(T * sample_rate_hz))
         t_step = np.linspace(0.0, T, n + 1)
         q, v, vdot = evaluator.states(x, t_step)
-        y = np.array([evaluator.dynamics.evaluate(q[k], v[k], vdot[k], support_body_at(timing, t))
-                      for k, t in enumerate(t_step)])
+        supports = [step.support_at(t) for t in t_step]
+        y = np.array([evaluator.dynamics.evaluate(q[k], v[k], vdot[k], supports[k]) for k in range(len(t_step))])
         tau = y[:, layout.slices["tau"]]
         grf = y[:, layout.slices["grf_force_W"]]
         M_O = y[:, layout.slices["grf_moment_O_W"]]
         com = y[:, layout.slices["p_WCm"]]
-        in_support = np.array([support_body_at(timing, t) is not None for t in t_step])
+        feet = _foot_shares(supports, y[:, layout.slices["support_share"]])[:, :, None] * grf[:, None, :]
+        in_support = np.array([support is not None for support in supports])
         with np.errstate(divide="ignore", invalid="ignore"):
             zmp = np.column_stack([-M_O[:, 1] / grf[:, 2], M_O[:, 0] / grf[:, 2]])  # M_O = p × F + M_z ẑ
         zmp[~in_support | ~(grf[:, 2] > 0)] = np.nan
@@ -133,6 +140,7 @@ class RunningSolution:
         grf_all = np.vstack([grf, grf[1:] * flip])
         zmp_all = np.vstack([zmp, np.column_stack([zmp[1:, 0] + sl, -zmp[1:, 1]])])
         com_all = np.vstack([com, com[1:] * flip + np.array([sl, 0.0, 0.0])])
+        feet_all = np.vstack([feet, feet[1:, ::-1] * flip]).reshape(-1, 6)   # mirrored: right ↔ left
 
         names = list(model.position_names)
         joints = names[NUM_BASE:]
@@ -143,14 +151,15 @@ class RunningSolution:
                   else case.solver.solver if case is not None else "none")
         converged = bool(result is not None and result.converged)
         summary: dict[str, Any] = {
-            "motion": "running",
-            "name": case.name if case is not None else "running",
+            "motion": step.motion,
+            "name": case.name if case is not None else step.motion,
             "speed_mps": timing.speed_mps,
             "step_length_m": sl,
             "step_time_s": T,
             "flight_time_s": timing.flight_time_s,
             "support_time_s": timing.support_time_s,
             "stride_time_s": 2 * T,
+            "timing": {k: float(v) for k, v in dataclasses.asdict(timing).items()},
             "sample_rate_hz": n / T,
             "converged": converged,
             "solved": result is not None and bool(result.stages),
@@ -188,7 +197,7 @@ class RunningSolution:
             summary["case"] = case.to_dict()
         summary["x"] = x.tolist()
         return cls(t_all, q_all, tau_all, grf_all, zmp_all, com_all, names, joints,
-                   _json_ready(summary), model)
+                   _json_ready(summary), feet_all, model)
 
     # -- convenience ----------------------------------------------------------------------------
     @property
@@ -216,14 +225,14 @@ class RunningSolution:
 
     def columns(self) -> list[str]:
         return (["t_s"] + self.position_names + [f"tau_{j}_Nm" for j in self.tau_joint_names]
-                + list(GRF_COLUMNS) + list(ZMP_COLUMNS) + list(COM_COLUMNS))
+                + list(GRF_COLUMNS) + list(ZMP_COLUMNS) + list(COM_COLUMNS) + list(FOOT_GRF_COLUMNS))
 
     def table(self) -> np.ndarray:
-        return np.column_stack([self.t_s, self.q, self.tau, self.grf_N, self.zmp_m, self.com_m])
+        return np.column_stack([self.t_s, self.q, self.tau, self.grf_N, self.zmp_m, self.com_m, self.grf_feet_N])
 
     def _model(self):
         if self.model is None:
-            from drake_runner.running.case import case_from_dict
+            from drake_runner.case import case_from_dict
 
             if "case" not in self.summary:
                 raise InputError("this solution records no case: pass the model to plot_stick_figure(model=...)")
@@ -258,7 +267,7 @@ class RunningSolution:
         return target
 
     @classmethod
-    def load(cls, directory: str | Path) -> "RunningSolution":
+    def load(cls, directory: str | Path) -> "GaitSolution":
         directory = Path(directory)
         summary_path, csv_path = directory / "summary.json", directory / "trajectory.csv"
         for p in (summary_path, csv_path):
@@ -274,20 +283,30 @@ class RunningSolution:
         first_tau = tau_cols[0]
         position_names = header[1:first_tau]
         col = {h: i for i, h in enumerate(header)}
+        missing = [n for n in GRF_COLUMNS + ZMP_COLUMNS + COM_COLUMNS + FOOT_GRF_COLUMNS if n not in col]
+        if missing:
+            raise InputError(f"{csv_path}: missing columns {', '.join(missing)} (written by an older "
+                             "drake-runner? solve the case again)")
         pick = lambda names: data[:, [col[n] for n in names]]
         return cls(t_s=data[:, 0].copy(), q=data[:, 1:first_tau].copy(), tau=data[:, tau_cols].copy(),
                    grf_N=pick(GRF_COLUMNS), zmp_m=pick(ZMP_COLUMNS), com_m=pick(COM_COLUMNS),
                    position_names=position_names, tau_joint_names=[header[i][4:-3] for i in tau_cols],
-                   summary=summary)
+                   summary=summary, grf_feet_N=pick(FOOT_GRF_COLUMNS))
 
     # -- plots ----------------------------------------------------------------------------------
-    def _cycle_percent(self) -> np.ndarray:
+    def cycle_percent(self) -> np.ndarray:
+        """Sample times as % of the stride (right foot strike = 0 %)."""
         return 100.0 * self.t_s / self.t_s[-1]
+
+    def save_plots(self, directory: str | Path, only_missing: bool = False) -> list[Path]:
+        """Write ``PLOT_FILES`` into ``directory`` (each atomically); ``only_missing`` keeps the
+        ones already there. Returns the files written."""
+        return _write_plots(self, Path(directory), only_missing)
 
     def plot_knee_torque(self):
         """Knee flexion torque (N·m) of both legs over the gait cycle (right foot strike = 0 %)."""
-        fig, ax = _figure()
-        pct = self._cycle_percent()
+        fig, ax = new_figure()
+        pct = self.cycle_percent()
         ax.plot(pct, self.tau_of("r_knee_flexion"), "C0-", label="right knee")
         ax.plot(pct, self.tau_of("l_knee_flexion"), "C1--", label="left knee")
         ax.axvline(50.0, color="0.7", lw=0.8)
@@ -300,15 +319,19 @@ class RunningSolution:
 
     def plot_grf(self):
         """The three ground reaction components (body weights) over the gait cycle."""
-        fig, axes = _figure(3, 1, sharex=True, figsize=(7, 7))
+        fig, axes = new_figure(3, 1, sharex=True, figsize=(7, 7))
         bw = float(self.summary.get("body_weight_N") or self.summary["total_mass_kg"] * GRAVITY_M_S2)
-        pct = self._cycle_percent()
+        pct = self.cycle_percent()
         for ax, i, label in zip(axes, (2, 0, 1), ("vertical (z)", "forward (x)", "lateral (y)")):
-            ax.plot(pct, self.grf_N[:, i] / bw, "k-")
+            ax.plot(pct, self.grf_N[:, i] / bw, "k-", label="total")
+            if self.grf_feet_N is not None:
+                ax.plot(pct, self.grf_feet_N[:, i] / bw, "C3--", lw=0.9, label="right foot")
+                ax.plot(pct, self.grf_feet_N[:, 3 + i] / bw, "C0:", lw=0.9, label="left foot")
             ax.set_ylabel(f"{label} GRF (BW)")
             ax.axvline(50.0, color="0.7", lw=0.8)
             ax.grid(alpha=0.3)
         axes[-1].set_xlabel("gait cycle (% of stride, from right foot strike)")
+        axes[0].legend(fontsize=7)
         axes[0].set_title(self._title("ground reaction force"))
         fig.tight_layout()
         return fig
@@ -322,7 +345,7 @@ class RunningSolution:
         context = plant.CreateDefaultContext()
         segments = model.data.segments
         has_child = {s.parent for s in segments.values() if s.parent}
-        fig, ax = _figure(figsize=(12, 3.5))
+        fig, ax = new_figure(figsize=(12, 3.5))
         frames = np.linspace(0, len(self.t_s) - 1, num_frames).round().astype(int)
         full = np.asarray(self.position_names) == np.asarray(model.position_names)
         if not full.all():
@@ -372,19 +395,29 @@ def check_target(target: Path, force: bool) -> None:
                          "refusing to replace it even with --force")
 
 
-def _figure(*grid, figsize=(7, 4), **kwargs):
-    """A figure and its axes without pyplot (no GUI backend, nothing to close; Jupyter shows it)."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize)
-    return fig, fig.subplots(*grid, **kwargs)
+def _foot_shares(supports, shares: np.ndarray) -> np.ndarray:
+    """(N, 2): the fraction of the ground reaction on the right and the left foot at each sample,
+    from the supports (body names start with the side, ``r_`` or ``l_``) and the dynamics'
+    ``support_share`` channel (first and second supporting body)."""
+    out = np.zeros((len(supports), 2))
+    for k, support in enumerate(supports):
+        if support is None:
+            continue
+        bodies = [support.body_a, support.body_b] if isinstance(support, SharedSupport) else [support]
+        for body, share in zip(bodies, shares[k]):
+            out[k, "rl".index(body[0])] += share
+    return out
 
 
 def _write_trajectory(path: Path, columns: list[str], table: np.ndarray) -> None:
     np.savetxt(path, table, fmt="%.17g", delimiter=",", header=",".join(columns), comments="")
 
 
-def _write_plots(solution: RunningSolution, directory: Path) -> None:
-    directory.mkdir()
+def _write_plots(solution: GaitSolution, directory: Path, only_missing: bool = False) -> list[Path]:
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
     for name, make in zip(PLOT_FILES, (solution.plot_knee_torque, solution.plot_grf, solution.plot_stick_figure)):
-        make().savefig(directory / name, dpi=110)
+        path = directory / name
+        if not (only_missing and path.exists()):
+            written.append(save_png(make(), path))
+    return written

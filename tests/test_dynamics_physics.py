@@ -15,11 +15,13 @@ import pytest
 from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 
 from drake_runner.dynamics.loads import PointLoad
-from drake_runner.dynamics.whole_body import TrackedPoint, WholeBodyDynamics
+from drake_runner.dynamics.whole_body import SharedSupport, TrackedPoint, WholeBodyDynamics
 from drake_runner.model.human import GRAVITY_M_S2, build_human
 
 G_W = np.array([0.0, 0.0, -GRAVITY_M_S2])
-SUPPORTS = ["r_rearfoot", "r_forefoot", "l_rearfoot", None]
+# Double support of walking: left toe centre (A, on l_forefoot) and right heel centre (B, on r_rearfoot).
+SHARED = SharedSupport("l_forefoot", np.array([0.04, 0.0, -0.02]), "r_rearfoot", np.array([-0.02, 0.0, -0.05]))
+SUPPORTS = ["r_rearfoot", "r_forefoot", "l_rearfoot", SHARED, None]
 NUM_STATES = 4
 
 
@@ -104,7 +106,7 @@ def test_reference_derivatives_match_finite_differences(model, reference):
         assert _rel((Hp - Hm) / (2 * h), dH, 1.0) < 1e-6
 
 
-@pytest.mark.parametrize("support", SUPPORTS[:3])
+@pytest.mark.parametrize("support", SUPPORTS[:-1])
 def test_base_rows_of_tau_vanish_with_support(model, dynamics, support):
     tau = dynamics.layout.slices["tau"]
     for q, v, vd in random_states(model, seed=2):
@@ -187,6 +189,30 @@ def test_static_zmp_is_the_weighted_ground_projection(model, dynamics, backpack)
     assert np.allclose(zmp_from_wrench(F, M_O)[:2], expected, rtol=0, atol=1e-12)
 
 
+def test_double_support_split_is_the_lever_rule(model, dynamics):
+    """Walking paper Eqs 22-24: foot A carries d_B/(d_A + d_B) of the ground reaction, foot B the
+    rest (d the ZMP's horizontal distance to each foot's point, computed here from the wrench and
+    Drake's kinematics); the torques are the same blend of the two single-support torques, because
+    τ is affine in the wrench a foot carries; the shares sum to the whole reaction."""
+    L = dynamics.layout.slices
+    context = model.plant.CreateDefaultContext()
+    for q, v, vd in random_states(model, seed=11):
+        y = dynamics.evaluate(q, v, vd, SHARED)
+        F, M_O = y[L["grf_force_W"]], y[L["grf_moment_O_W"]]
+        model.plant.SetPositions(context, q)
+        p = [model.plant.GetBodyByName(body).EvalPoseInWorld(context).multiply(point)[:2]
+             for body, point in ((SHARED.body_a, SHARED.p_BA), (SHARED.body_b, SHARED.p_BB))]
+        z = zmp_from_wrench(F, M_O)[:2]
+        d_a, d_b = (np.linalg.norm(z - p_i) for p_i in p)
+        share_a, share_b = y[L["support_share"]]
+        assert share_a == pytest.approx(d_b / (d_a + d_b), rel=1e-9)
+        assert share_a + share_b == pytest.approx(1.0, abs=1e-15)
+        tau_a = dynamics.evaluate(q, v, vd, SHARED.body_a)[L["tau"]]
+        tau_b = dynamics.evaluate(q, v, vd, SHARED.body_b)[L["tau"]]
+        assert np.allclose(y[L["tau"]], share_a * tau_a + share_b * tau_b, rtol=0, atol=1e-8)
+        assert 0.0 < share_a < 1.0
+
+
 def test_point_velocities_are_position_derivatives(model, dynamics):
     layout = dynamics.layout
     P, V = layout.slices["p_WQ"], layout.slices["v_WQ"]
@@ -220,6 +246,6 @@ def test_autodiff_values_equal_double_values(model, dynamics):
     for q, v, vd in random_states(model, seed=10, n=2):
         seed = np.eye(len(q))[:, :3]
         args = [InitializeAutoDiff(z, seed).reshape(-1) for z in (q, v, vd)]
-        for support in ("r_forefoot", None):
+        for support in ("r_forefoot", SHARED, None):
             y_ad = ExtractValue(dynamics.evaluate(*args, support)).reshape(-1)
             assert np.allclose(y_ad, dynamics.evaluate(q, v, vd, support), rtol=1e-12, atol=1e-9)

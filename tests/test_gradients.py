@@ -1,4 +1,4 @@
-"""Exact derivatives of a small running problem: every path-constraint family's Jacobian and every
+"""Exact derivatives of small running and walking problems: every path-constraint family's Jacobian and every
 goal's gradient against central finite differences, and the Drake ``MathematicalProgram`` wrapper
 (float and AutoDiffXd evaluation) against the value path.
 
@@ -12,27 +12,30 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 
 from drake_runner.model.human import build_human
 from drake_runner.running.formulation import RunningSettings, build_running_step
-from drake_runner.running.template import running_template
+from drake_runner.walking.formulation import WalkingSettings, build_walking_step
 
 TOL = 1e-6
 H = 1e-4  # control-point units (rad or m)
-EXPECTED_FAMILIES = {
-    "foot contact (placement and no slip)", "ground penetration and clearance", "ZMP in support region",
-    "unilateral contact and friction cone", "zero ground wrench in flight", "joint torque limits",
-}
+COMMON = {"foot contact (placement and no slip)", "ground penetration and clearance", "ZMP in support region",
+          "unilateral contact and friction cone", "joint torque limits"}
+EXPECTED_FAMILIES = {"running": COMMON | {"zero ground wrench in flight"},
+                     "walking": COMMON | {"arm-leg coupling", "self avoidance"}}
+EXPECTED_GOALS = {"running": {"torque_squared", "impulse_squared"}, "walking": {"torque_squared"}}
 
 
-@pytest.fixture(scope="module")
-def step():
-    model = build_human()
-    return build_running_step(model, RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0))
+@pytest.fixture(scope="module", params=["running", "walking"])
+def step(request):
+    if request.param == "running":
+        return build_running_step(build_human(), RunningSettings(speed_mps=3.0, num_control_points=7,
+                                                                 points_per_interval=0))
+    return build_walking_step(build_human(limit_set="walking"), WalkingSettings(points_per_interval=1))
 
 
 @pytest.fixture(scope="module")
 def x0(step):
     """The template's control points plus small random noise (no symmetric or degenerate point)."""
     ev = step.problem.evaluator
-    q = running_template(step.model, step.timing, ev.grid.times_s, ev.q_fixed, 0.0)
+    q = step.template(ev.grid.times_s)
     x = ev.motion.fit(ev.grid.times_s, q[:, ev.active]).ravel()
     return x + 0.01 * np.random.default_rng(0).standard_normal(x.shape)
 
@@ -70,9 +73,9 @@ def _error(J, J_fd):
 
 def test_every_family_is_present_and_nonempty(step):
     problem = step.problem
-    assert {c.group for c in problem.path_constraints} == EXPECTED_FAMILIES
+    assert {c.group for c in problem.path_constraints} == EXPECTED_FAMILIES[step.motion]
     assert all(len(c.samples) for c in problem.path_constraints)
-    assert {g.name for g in problem.goals} == {"torque_squared", "impulse_squared"}
+    assert {g.name for g in problem.goals} == EXPECTED_GOALS[step.motion]
 
 
 def test_path_constraint_jacobians(step, x0, finite_differences):
@@ -148,7 +151,7 @@ def test_drake_program_wrapper(step, x0):
         lo = np.concatenate([c.bounds(k)[0] for c in families])
         hi = np.concatenate([c.bounds(k)[1] for c in families])
         assert np.array_equal(e.lower_bound(), lo) and np.array_equal(e.upper_bound(), hi)
-    assert seen_groups == EXPECTED_FAMILIES
+    assert seen_groups == EXPECTED_FAMILIES[step.motion]
 
     costs = prog.generic_costs()
     assert [b.evaluator().get_description() for b in costs] == [g.name for g in problem.goals]

@@ -20,9 +20,9 @@ from drake_runner.cli import main
 from drake_runner.exports import TRANSLATIONS, read_mot, write_mot
 from drake_runner.errors import InputError
 from drake_runner.playback import GRF_PATH, record_playback
-from drake_runner.running.case import case_from_dict
-from drake_runner.running.study import RunningStudy
-from drake_runner.solution import RunningSolution
+from drake_runner.case import case_from_dict
+from drake_runner.study import GaitStudy
+from drake_runner.solution import GaitSolution
 
 TINY = {"motion": "running", "name": "tiny",
         "settings": {"speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0},
@@ -32,13 +32,13 @@ DATA_URL = re.compile(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)'
 
 @pytest.fixture(scope="module")
 def results_dir(tmp_path_factory):
-    solution = RunningStudy(case_from_dict(TINY, "tiny.toml")).solve(progress=False)
+    solution = GaitStudy(case_from_dict(TINY, "tiny.toml")).solve(progress=False)
     return solution.save(tmp_path_factory.mktemp("play") / "res", plots=False)
 
 
 @pytest.fixture(scope="module")
 def solution(results_dir):
-    return RunningSolution.load(results_dir)
+    return GaitSolution.load(results_dir)
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +119,7 @@ def test_export_cli_html_mot_and_overwrite_refusal(tmp_path, results_dir, capsys
     assert page.lstrip().lower().startswith("<!doctype html") or "<html" in page[:200].lower()
     assert not re.search(r'src="https?://', page)                       # self-contained
     assert sum(b"set_animation" in c for c in _commands(page)) == 1     # the recording
-    assert read_mot(mot).data.shape[0] == len(RunningSolution.load(results_dir).t_s)
+    assert read_mot(mot).data.shape[0] == len(GaitSolution.load(results_dir).t_s)
     capsys.readouterr()
     html.write_text("keep me")
     assert main(["export", str(results_dir), "--html", str(html)]) == 2

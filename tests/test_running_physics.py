@@ -1,29 +1,23 @@
 """A real running prediction (3.0 m/s with the weapon, from a cold start) and the laws it must obey,
 checked on the solution sampled at 250 Hz over a stride — not on the optimiser's own numbers.
 
-This is the slow test of the suite (a few minutes): one cold-start solve, shared by every check.
+This is the slow test of the suite (a few minutes): one cold-start solve (``running_3_0`` in
+tests/conftest.py), shared by every check and by the report, compare, sweep and notebook tests.
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from drake_runner.physics_checks import distance_outside_polygon_m, impulse_balance, newton_residual_N
-from drake_runner.running.case import load_case
-from drake_runner.running.study import RunningStudy
 
-ROOT = Path(__file__).resolve().parent.parent
 G = 9.81
 
 
 @pytest.fixture(scope="module")
-def run():
-    study = RunningStudy(load_case(ROOT / "examples/cases/running_3.0.toml"))
-    solution = study.solve(progress=False)
-    return study, solution
+def run(running_3_0):
+    return running_3_0           # tests/conftest.py: solved once per session
 
 
 def _weights(study):

@@ -1,4 +1,4 @@
-"""RunningSolution: stride sampling and mirroring, summary keys, save → load identical arrays, plots,
+"""GaitSolution: stride sampling and mirroring, summary keys, save → load identical arrays, plots,
 warm starts. Built from cheap, honestly unconverged runs (the template x, or a 1-iteration solve)."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from drake_runner.errors import InputError
-from drake_runner.running.case import case_from_dict
-from drake_runner.running.study import RunningStudy
-from drake_runner.solution import PLOT_FILES, RunningSolution
+from drake_runner.case import case_from_dict
+from drake_runner.study import GaitStudy
+from drake_runner.solution import PLOT_FILES, GaitSolution
 
 TINY = {"motion": "running", "name": "tiny",
         "settings": {"speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0},
@@ -20,12 +20,12 @@ TINY = {"motion": "running", "name": "tiny",
 ISSUE_4_KEYS = {"speed_mps", "step_length_m", "step_time_s", "flight_time_s", "converged", "solver", "iterations",
                 "objective", "objective_terms", "wall_time_s", "total_mass_kg", "peak_knee_torque_Nm",
                 "peak_grf_bw", "active_constraints", "external_loads"}
-ARRAYS = ("t_s", "q", "tau", "grf_N", "zmp_m", "com_m")
+ARRAYS = ("t_s", "q", "tau", "grf_N", "zmp_m", "com_m", "grf_feet_N")
 
 
 @pytest.fixture(scope="module")
 def study():
-    return RunningStudy(case_from_dict(TINY, "tiny.toml"))
+    return GaitStudy(case_from_dict(TINY, "tiny.toml"))
 
 
 @pytest.fixture(scope="module")
@@ -72,9 +72,10 @@ def test_round_trip_identical_arrays(tmp_path, solution):
     assert sorted(p.name for p in (out / "plots").iterdir()) == sorted(PLOT_FILES)
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["t_s", "base_x"] and "tau_r_knee_flexion_Nm" in header and "base_x" in header
-    assert header[-7:] == ["grf_x_N", "grf_y_N", "grf_z_N", "zmp_x_m", "zmp_y_m", "com_x_m", "com_y_m", "com_z_m"][-7:]
-    assert len(header) == 1 + 55 + 49 + 8
-    loaded = RunningSolution.load(out)
+    assert header[-14:] == ["grf_x_N", "grf_y_N", "grf_z_N", "zmp_x_m", "zmp_y_m", "com_x_m", "com_y_m", "com_z_m",
+                            "grf_r_x_N", "grf_r_y_N", "grf_r_z_N", "grf_l_x_N", "grf_l_y_N", "grf_l_z_N"]
+    assert len(header) == 1 + 55 + 49 + 8 + 6
+    loaded = GaitSolution.load(out)
     for name in ARRAYS:
         assert np.array_equal(getattr(loaded, name), getattr(solution, name), equal_nan=True), name
     assert loaded.position_names == solution.position_names and loaded.tau_joint_names == solution.tau_joint_names
@@ -106,9 +107,9 @@ def test_plots_return_figures(solution):
 
 
 def test_warm_start_from_loaded_solution(tmp_path, study, solution):
-    loaded = RunningSolution.load(solution.save(tmp_path / "res", plots=False))
+    loaded = GaitSolution.load(solution.save(tmp_path / "res", plots=False))
     assert np.array_equal(study.warm_start_from(loaded), solution.x)      # same problem: x as is
-    faster = RunningStudy(study.case.with_settings(speed_mps=3.5, num_control_points=7))
+    faster = GaitStudy(study.case.with_settings(speed_mps=3.5, num_control_points=7))
     x = faster.warm_start_from(loaded)
     assert x.shape == (faster.problem.num_variables,) and np.isfinite(x).all()
     q, _, _ = faster.problem.evaluator.states(x, np.array([0.0, faster.step.timing.step_time_s]))
@@ -122,7 +123,7 @@ def test_short_solve_reports_what_happened(study):
     """Cold start (kinematic warm-up) then one SNOPT major iteration: stages recorded, never
     claimed converged."""
     case = case_from_dict({**TINY, "solver": {"max_iterations": 1, "stages": ["feasible"]}}, "tiny.toml")
-    sol = RunningStudy(case).solve(progress=False)
+    sol = GaitStudy(case).solve(progress=False)
     s = sol.summary
     assert s["solved"] is True and [st["stage"] for st in s["stages"]] == ["kinematic warm-up", "feasible"]
     assert s["converged"] is False and "violations" in s and s["wall_time_s"] > 0

@@ -16,14 +16,13 @@ from drake_runner.constraints.selection import Row, selection_constraint
 from drake_runner.model.human import build_human
 from drake_runner.problem import LinearConstraint
 from drake_runner.running.formulation import RunningSettings, build_running_step
-from drake_runner.running.template import running_template
 
 SETTINGS = RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0)
 
 
 def _template_x(step):
     ev = step.problem.evaluator
-    q = running_template(step.model, step.timing, ev.grid.times_s, ev.q_fixed, 0.0)
+    q = step.template(ev.grid.times_s)
     return ev.motion.fit(ev.grid.times_s, q[:, ev.active]).ravel()
 
 

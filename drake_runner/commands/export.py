@@ -34,7 +34,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from drake_runner.solution import RunningSolution
+    from drake_runner.solution import GaitSolution
 
     if args.html is None and args.mot is None:
         raise InputError("export: give --html FILE and/or --mot FILE")
@@ -47,7 +47,7 @@ def run(args) -> int:
         raise InputError(f"{targets[0]}: --html and --mot name the same file")
     for target in targets:                  # check all before writing any
         check_file_target(target, args.force)
-    solution = RunningSolution.load(args.dir)
+    solution = GaitSolution.load(args.dir)
     if args.mot is not None:
         write_mot(solution, args.mot, force=args.force)
         print(f"wrote {args.mot} ({len(solution.t_s)} rows, {len(solution.position_names)} coordinates, degrees)")

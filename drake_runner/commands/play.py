@@ -30,13 +30,13 @@ def run(args) -> int:
 
     from drake_runner.errors import InputError
     from drake_runner.playback import record_playback
-    from drake_runner.solution import RunningSolution
+    from drake_runner.solution import GaitSolution
 
     if args.strides < 1:
         raise InputError(f"--strides {args.strides}: must be an integer ≥ 1")
     if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
         raise InputError(f"--time-scale {args.time_scale}: must be a finite number > 0")
-    solution = RunningSolution.load(args.dir)
+    solution = GaitSolution.load(args.dir)
     meshcat = Meshcat(args.port) if args.port is not None else Meshcat()
     recording = record_playback(solution, meshcat, strides=args.strides, time_scale=args.time_scale)
     s = solution.summary

@@ -2,7 +2,7 @@
 
 The solver prints its progress (stage, evaluations, objective, worst violation, elapsed) to stderr.
 The results directory (default ``results/<case name>``) is checked *before* solving (an existing one
-is refused without ``--force``) and written atomically after it (``RunningSolution.save``); Ctrl-C
+is refused without ``--force``) and written atomically after it (``GaitSolution.save``); Ctrl-C
 during the solve leaves nothing behind.
 
 Not converged: the directory is still written (its trajectory is a useful warm start and shows
@@ -29,8 +29,8 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from drake_runner.running.case import load_case
-    from drake_runner.running.study import RunningStudy
+    from drake_runner.case import load_case
+    from drake_runner.study import GaitStudy
     from drake_runner.solution import check_target
 
     case = load_case(args.case)
@@ -40,7 +40,7 @@ def run(args) -> int:
     print(f"solving {case.name}: {s.speed_mps:g} m/s, {len(case.loads)} external load(s), "
           f"{s.num_control_points} control points per DOF, solver {case.solver.solver} "
           f"(stages: {', '.join(case.solver.stages) or 'none'})", file=sys.stderr, flush=True)
-    solution = RunningStudy(case).solve(progress=not args.quiet)
+    solution = GaitStudy(case).solve(progress=not args.quiet)
     solution.save(out, force=args.force, plots=not args.no_plots)
     summary = solution.summary
     print(f"{out}: speed {summary['speed_mps']:g} m/s, step {summary['step_length_m']:.3f} m in "

@@ -12,6 +12,11 @@ pelvis origin P, so q̇ = v and the first six generalized forces are that branch
    equals F_W at the zero-moment point plus a vertical (yaw) moment, and the joint torques are
    τ = τ₀ − J_Bᵀ·W; the base rows of τ vanish identically. In flight there is no ground: τ = τ₀ and
    the base residual itself must vanish (a constraint of the problem, not a property of this code).
+   In double support (``SharedSupport``) the wrench is split between the two feet by the walking
+   paper's lever rule (Eqs 22-24): foot A carries d_B/(d_A + d_B) of it and foot B d_A/(d_A + d_B),
+   d_A, d_B the horizontal distances from the ZMP to the feet's points A and B. Moving each share
+   to its point (Eqs 23-24) leaves its wrench about O unchanged, so each foot is loaded with its
+   share of W directly; the shares sum to W exactly.
 
 A plant without the virtual branch (a fixed-base mechanism such as the chapter-6 pendulum) has no
 ground reaction: its wrench channels are zero and τ = τ₀.
@@ -33,6 +38,7 @@ from pydrake.multibody.tree import MultibodyForces_
 from drake_runner.dynamics.loads import PointLoad
 
 BASE_JOINT_NAMES = ("base_x", "base_y", "base_z", "base_yaw", "base_pitch", "base_roll")
+EPS_NM = 1e-6   # N·m: smoothing of the lever rule's ZMP distances (CoP-moment form)
 
 
 @dataclass(frozen=True)
@@ -45,19 +51,36 @@ class TrackedPoint:
     p_BQ: np.ndarray
 
 
+@dataclass(frozen=True)
+class SharedSupport:
+    """Double support: the ground reaction shared by body ``body_a`` (through its point A at
+    ``p_BA``, m, body frame) and body ``body_b`` (point B at ``p_BB``) by the lever rule (walking
+    paper Eqs 22-24: A = rear toe centre, B = front heel centre)."""
+
+    body_a: str
+    p_BA: np.ndarray
+    body_b: str
+    p_BB: np.ndarray
+
+
+Support = str | SharedSupport | None   # one supporting body, two sharing ones, or flight
+
+
 class SampleLayout:
     """Named slices of the per-sample result vector.
 
     Channels: ``tau`` (nv, N·m or N: joint torques with the ground reaction applied),
     ``base_residual`` (6: τ₀'s base rows), ``grf_force_W`` (3, N), ``grf_moment_O_W`` (3, N·m, about
     the world origin), ``p_WQ`` and ``v_WQ`` (3 per tracked point, m and m/s, point-major),
-    ``p_WCm`` (3, whole-body centre of mass, m)."""
+    ``p_WCm`` (3, whole-body centre of mass, m), ``support_share`` (2: the fractions of the ground
+    reaction carried by the support's first and second body; [1, 0] in single support, [0, 0] in
+    flight)."""
 
     def __init__(self, num_velocities: int, point_names: list[str]):
         self.point_names = list(point_names)
         sizes = [("tau", num_velocities), ("base_residual", 6), ("grf_force_W", 3),
                  ("grf_moment_O_W", 3), ("p_WQ", 3 * len(point_names)),
-                 ("v_WQ", 3 * len(point_names)), ("p_WCm", 3)]
+                 ("v_WQ", 3 * len(point_names)), ("p_WCm", 3), ("support_share", 2)]
         self.slices: dict[str, slice] = {}
         start = 0
         for name, size in sizes:
@@ -134,11 +157,12 @@ class WholeBodyDynamics:
         self._models = {float: _ScalarModel(plant, loads, points, float),
                         AutoDiffXd: _ScalarModel(plant.ToAutoDiffXd(), loads, points, AutoDiffXd)}
 
-    def evaluate(self, q, v, vdot, support_body: str | None):
+    def evaluate(self, q, v, vdot, support: Support):
         """The packed per-sample vector (``self.layout``) at state (q, v) and accelerations v̇.
 
-        ``support_body`` receives the ground reaction; ``None`` means flight (no ground reaction).
-        Arrays of AutoDiffXd give AutoDiffXd results with the same derivative directions."""
+        ``support`` receives the ground reaction: a body name, a ``SharedSupport`` (double
+        support), or ``None`` for flight (no ground reaction). Arrays of AutoDiffXd give AutoDiffXd
+        results with the same derivative directions."""
         scalar = AutoDiffXd if np.asarray(q).dtype == object else float
         m = self._models[scalar]
         plant, context = m.plant, m.context
@@ -146,7 +170,7 @@ class WholeBodyDynamics:
         plant.SetVelocities(context, v)
         if not self.with_dynamics:
             zero = 0.0 * np.asarray(v)  # same scalar type and derivative size as the state
-            return self._pack(m, context, zero, zero[:6], zero[:3], zero[:3])
+            return self._pack(m, context, zero, zero[:6], zero[:3], zero[:3], zero[:2])
 
         forces = MultibodyForces_[scalar](plant)
         if m.rotation_joints:
@@ -165,7 +189,7 @@ class WholeBodyDynamics:
 
         if not m.rotation_joints:  # fixed base: no ground, nothing to recover
             zero = np.zeros(3, dtype=tau0.dtype)
-            return self._pack(m, context, tau0, np.zeros(6, dtype=tau0.dtype), zero, zero)
+            return self._pack(m, context, tau0, np.zeros(6, dtype=tau0.dtype), zero, zero, zero[:2])
 
         # Step 1: the virtual branch's wrench → required ground reaction about the world origin.
         f_W = tau0[0:3]
@@ -178,19 +202,42 @@ class WholeBodyDynamics:
         p_WP = m.rotation_joints[-1].frame_on_child().CalcPoseInWorld(context).translation()
         M_O = M_P + np.cross(p_WP, f_W)
 
-        # Step 2: apply it to the supporting foot and recover the joint torques.
-        if support_body is None:
-            tau = tau0
+        # Step 2: apply it to the supporting foot (or feet) and recover the joint torques.
+        one, none = tau0[0] * 0.0 + 1.0, tau0[0] * 0.0
+        if support is None:
+            return self._pack(m, context, tau0, tau0[0:6], f_W, M_O, np.array([none, none]))
+        if isinstance(support, SharedSupport):
+            share_a = self._lever_share(context, plant, support, f_W, M_O)
+            loaded = [(support.body_a, share_a), (support.body_b, one - share_a)]
         else:
-            body = plant.GetBodyByName(support_body)
-            grf = MultibodyForces_[scalar](plant)
+            loaded = [(support, one)]
+        grf = MultibodyForces_[scalar](plant)
+        for name, share in loaded:
+            body = plant.GetBodyByName(name)
             p_WBo = body.EvalPoseInWorld(context).translation()
-            body.AddInForce(context, -p_WBo, SpatialForce_[scalar](M_O, f_W), m.world, grf)
-            tau = tau0 - plant.CalcGeneralizedForces(context, grf)
-        return self._pack(m, context, tau, tau0[0:6], f_W, M_O)
+            body.AddInForce(context, -p_WBo, SpatialForce_[scalar](share * M_O, share * f_W), m.world, grf)
+        tau = tau0 - plant.CalcGeneralizedForces(context, grf)
+        shares = np.array([s for _, s in loaded] + [none] * (2 - len(loaded)))
+        return self._pack(m, context, tau, tau0[0:6], f_W, M_O, shares)
 
     @staticmethod
-    def _pack(m: _ScalarModel, context, tau, base_residual, f_W, M_O):
+    def _lever_share(context, plant, support: SharedSupport, f_W, M_O):
+        """Foot A's share d_B/(d_A + d_B) of the ground reaction (walking paper Eq 22), with the
+        distances from the ZMP z = (−M_Oy, M_Ox)/F_z taken in CoP-moment form, |z·F_z − p·F_z|,
+        so F_z cancels and the share stays defined as F_z → 0; ``EPS_NM`` keeps it smooth when
+        the ZMP sits on a point."""
+        zF = np.array([-M_O[1], M_O[0]])
+        dist = []
+        for name, p_B in ((support.body_a, support.p_BA), (support.body_b, support.p_BB)):
+            frame = plant.GetBodyByName(name).body_frame()
+            p_W = plant.CalcPointsPositions(context, frame, np.asarray(p_B, float).reshape(3, 1),
+                                            plant.world_frame())[:2, 0]
+            r = zF - p_W * f_W[2]
+            dist.append(np.sqrt(r @ r + EPS_NM ** 2))
+        return dist[1] / (dist[0] + dist[1])
+
+    @staticmethod
+    def _pack(m: _ScalarModel, context, tau, base_residual, f_W, M_O, shares):
         p_WQ = np.empty((m.num_points, 3), dtype=tau.dtype)
         v_WQ = np.empty((m.num_points, 3), dtype=tau.dtype)
         for body, members, p_BQ in m.point_groups:
@@ -201,5 +248,5 @@ class WholeBodyDynamics:
             p_WQ[members] = p.T
             v_WQ[members] = V_WB.translational()[None, :] + np.cross(V_WB.rotational()[None, :], r.T)
         p_WCm = m.plant.CalcCenterOfMassPositionInWorld(context)
-        parts = [tau, base_residual, f_W, M_O, p_WQ, v_WQ, p_WCm]
+        parts = [tau, base_residual, f_W, M_O, p_WQ, v_WQ, p_WCm, shares]
         return np.concatenate([np.asarray(p).reshape(-1) for p in parts])

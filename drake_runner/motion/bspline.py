@@ -86,3 +86,23 @@ class BsplineMotion:
         b = self.basis_matrices(times_s).value
         P, *_ = np.linalg.lstsq(b, np.asarray(values, dtype=float), rcond=None)
         return P.T
+
+
+def phase_knots(boundaries_s: list[float], num_control_points: int, what: str = "the step") -> list[float]:
+    """Interior knots of a cubic spline over [boundaries_s[0], boundaries_s[-1]] with every phase
+    boundary as a knot, so each phase has its own polynomial pieces; the num_control_points − 3
+    spans are shared out by duration (at least one per phase, each further one to the phase with
+    the longest pieces)."""
+    durations = np.diff(np.asarray(boundaries_s, float))
+    n_phases = len(durations)
+    n_spans = num_control_points - 3
+    if n_spans < n_phases:
+        raise InputError(f"num_control_points = {num_control_points}: {what} needs at least "
+                         f"{n_phases + 3} (one cubic span per phase)")
+    spans = np.ones(n_phases, dtype=int)
+    for _ in range(n_spans - n_phases):
+        spans[np.argmax(durations / spans)] += 1
+    knots = []
+    for a, b, n in zip(boundaries_s[:-1], boundaries_s[1:], spans):
+        knots += list(np.linspace(a, b, n + 1)[1:])
+    return knots[:-1]

@@ -19,6 +19,7 @@ to the next strike the ground wrench is zero. The end state is the mirror image 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -28,23 +29,19 @@ from drake_runner.constraints.selection import Row, selection_constraint
 from drake_runner.constraints.symmetry import mirror_symmetry
 from drake_runner.costs.effort import TorqueEffort
 from drake_runner.costs.impulse import StrikeImpulse
-from drake_runner.costs.tracking import ReferenceTracking
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
-from drake_runner.errors import InputError
 from drake_runner.dynamics.loads import PointLoad
 from drake_runner.dynamics.whole_body import TrackedPoint, WholeBodyDynamics
 from drake_runner.gait.running_timing import RunningTiming, running_timing
+from drake_runner.gait.contact import FOOT_POINTS, band_rows, held_rows, unheld_clear_rows
 from drake_runner.gait.footprint import Footprint
+from drake_runner.gait.step import CLEARANCE_GROUP, CONTACT_GROUP, GaitStep, step_variable_bounds
+from drake_runner.gait.template import gait_template, running_leg_pattern_deg
 from drake_runner.model.human import HumanModel
-from drake_runner.motion.bspline import BsplineMotion
+from drake_runner.motion.bspline import BsplineMotion, phase_knots
 from drake_runner.motion.grid import TimeGrid
 from drake_runner.problem import PredictionProblem
 
-XYZ = "xyz"
-FOOT_POINTS = [f"{part}_{side}" for part in ("heel", "ball", "toe") for side in ("center", "medial", "lateral")]
-# Base coordinates' search box (the joint tables do not bound the pelvis): x, y, z in m, angles in rad.
-BASE_RANGE = {"base_y": (-0.3, 0.3), "base_z": (0.5, 1.4), "base_yaw": (-0.8, 0.8),
-              "base_pitch": (-0.8, 0.8), "base_roll": (-0.6, 0.6)}
 
 
 @dataclass(frozen=True)
@@ -70,37 +67,29 @@ class RunningSettings:
 
 
 @dataclass
-class RunningStep:
-    """The built problem and what is needed to interpret its solution."""
+class RunningStep(GaitStep):
+    """The built running step (``settings``: ``RunningSettings``, ``timing``: ``RunningTiming``)."""
 
-    problem: PredictionProblem
-    model: HumanModel
-    settings: RunningSettings
-    timing: RunningTiming
-    footprint_right: Footprint
-    loads: list[PointLoad]
-    support_bodies: list[str | None]
-    strike_sample: int
-    kinematic_groups: tuple[str, ...] = ("foot contact (placement and no slip)",
-                                         "ground penetration and clearance")
+    motion: ClassVar[str] = "running"
 
-    def kinematic_problem(self, q_reference: np.ndarray, acceleration_weight_s4: float = 1e-5) -> PredictionProblem:
-        """The cold start's warm-up: the same spline, contact and clearance at the knots,
-        symmetry and joint limits, no dynamics, nearest to ``q_reference`` (num_samples ×
-        num_active at the grid times). Only knot samples: the warm-up must be quick and robust
-        (the between-knot inequalities made it stall for some grids); the dynamic stage then
-        imposes everything."""
-        full = self.problem.evaluator
-        dynamics = WholeBodyDynamics(self.model.plant, self.loads, full.dynamics.points, with_dynamics=False)
-        evaluator = GridEvaluator(dynamics, full.motion, full.grid, full.active, full.q_fixed,
-                                  self.support_bodies)
-        knots = [full.grid.index_of(t) for t in full.motion.knots_s]
-        kinematic = [c.restricted_to(knots) for c in self.problem.path_constraints
-                     if c.group in self.kinematic_groups]
-        goal = ReferenceTracking(evaluator, q_reference, acceleration_weight_s4=acceleration_weight_s4)
-        return PredictionProblem(evaluator, [goal], kinematic,
-                                 self.problem.linear_constraints, self.problem.x_lower,
-                                 self.problem.x_upper, self.problem.bound_labels, objective_scale=1.0)
+    def support_at(self, t_s: float) -> str | None:
+        """The body carrying the ground reaction at time t of the step (None: flight)."""
+        return support_body_at(self.timing, t_s)
+
+    def template(self, times_s: np.ndarray) -> np.ndarray:
+        """The cold start's kinematic template (num_times × 55): pelvis at the running speed, over
+        the stance foot at mid-support, lowest there; legs on the running pattern."""
+        timing = self.timing
+        times_s = np.asarray(times_s, float)
+        mid_support = timing.support_time_s / 2
+        standing_z = self.model.standing_positions()[self.model.index("base_z")]
+        phase = 2 * np.pi * (times_s - mid_support) / timing.step_time_s
+        return gait_template(self.model, times_s, self.problem.evaluator.q_fixed,
+                             step_time_s=timing.step_time_s,
+                             stance_fraction=timing.support_time_s / (2 * timing.step_time_s),
+                             pattern=running_leg_pattern_deg,
+                             base_x_m=0.1 + timing.speed_mps * (times_s - mid_support),
+                             base_z_m=standing_z - 0.04 + 0.02 * np.cos(phase + np.pi))
 
 
 def support_body_at(timing: RunningTiming, t_s: float, tol: float = 1e-9) -> str | None:
@@ -112,47 +101,12 @@ def support_body_at(timing: RunningTiming, t_s: float, tol: float = 1e-9) -> str
     return "r_forefoot" if t_s < toe_off - tol else None
 
 
-def _knots(timing: RunningTiming, num_control_points: int) -> list[float]:
-    """Interior knots with every phase boundary (end of strike, end of mid-support, toe-off) as a
-    knot, so each sub-phase has its own polynomial pieces; the spans are shared out by duration
-    (at least one per phase)."""
-    t1, t2, t_s, T = timing.phase_boundaries_s()
-    bounds = [0.0, t1, t2, t_s, T]
-    n_spans = num_control_points - 3
-    if n_spans < 4:
-        raise InputError(f"num_control_points = {num_control_points}: the running step needs at least 7 "
-                         "(one cubic span per phase)")
-    durations = np.diff(bounds)
-    spans = np.ones(4, dtype=int)
-    for _ in range(n_spans - 4):  # give each further span to the phase with the longest pieces
-        spans[np.argmax(durations / spans)] += 1
-    knots = []
-    for a, b, n in zip(bounds[:-1], bounds[1:], spans):
-        knots += list(np.linspace(a, b, n + 1)[1:])
-    return knots[:-1]
-
-
-def _mirror_consistent(model: HumanModel, active, lower, upper):
-    """Joint bounds whose mirror image is within bounds too: the next step is the mirror of this
-    one, so a coordinate's range is intersected with its mirror partner's (sign-flipped for roll-
-    and yaw-like coordinates). Table 7.3 is not exactly symmetric (spine tilt Q04: −2.0024° to
-    2.0425°), and without this the mirrored step would leave the table's range."""
-    position = {int(i): a for a, i in enumerate(active)}
-    lo, hi = lower.copy(), upper.copy()
-    for a, i in enumerate(active):
-        b = position[int(model.mirror_permutation[i])]
-        if model.mirror_sign[i] > 0:
-            lo[a], hi[a] = max(lo[a], lower[b]), min(hi[a], upper[b])
-        else:
-            lo[a], hi[a] = max(lo[a], -upper[b]), min(hi[a], -lower[b])
-    return lo, hi
-
-
 def build_running_step(model: HumanModel, settings: RunningSettings,
                        loads: list[PointLoad] = ()) -> RunningStep:
     timing = running_timing(settings.speed_mps, model.stature_m, settings.level, settings.level2)
     t1, t2, t_s, T = timing.phase_boundaries_s()
-    motion = BsplineMotion(settings.num_control_points, T, interior_knots_s=_knots(timing, settings.num_control_points))
+    knots = phase_knots([0.0, t1, t2, t_s, T], settings.num_control_points, "the running step")
+    motion = BsplineMotion(settings.num_control_points, T, interior_knots_s=knots)
     grid = TimeGrid.from_breakpoints(list(motion.knots_s) + [t1, t2], settings.points_per_interval)
     times = grid.times_s
     tol = 1e-9
@@ -170,46 +124,22 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
     # Footprints: right foot strikes at x = 0 (heel centre), on its line y = −D_f.
     footprint = Footprint.from_standing(model, "r", heel_center_W=np.array([0.0, -settings.foot_offset_m]))
 
-    def pos(point, axis, value, label, k, kind="p_WQ"):
-        return Row(layout.point_rows(kind, point).start + XYZ.index(axis), value, value, label)
-
-    # Equalities (contact placement, zero flight wrench) hold at the knots: between knots a
-    # spline-valued condition has little more freedom than its knot values, so equality rows there
-    # would be (nearly) linearly dependent (measured: singular values down to 1e-14). Between
-    # knots the flight wrench is held within a band and the foot points above ground.
-    knot_samples = {grid.index_of(t) for t in motion.knots_s}
+    knot_samples = {grid.index_of(t) for t in motion.knots_s}   # equalities there (gait.contact)
     contact_rows: dict[int, list[Row]] = {}
     clearance_rows: dict[int, list[Row]] = {}
     for k, t in enumerate(times):
-        if t <= t_s + tol:  # right foot in support
-            if t <= t2 + tol:
-                spec = [("r_heel_center", "x"), ("r_heel_center", "y"), ("r_heel_center", "z"),
-                        ("r_ball_center", "y"), ("r_ball_center", "z"), ("r_heel_medial", "z")]
-                if t >= t1 - tol:
-                    spec.append(("r_toe_center", "z"))
-            else:  # toe-off after t₂ (at t₂ the flat foot already implies the hinge: no duplicates)
-                spec = [("r_ball_center", "x"), ("r_ball_center", "y"), ("r_ball_center", "z"),
-                        ("r_ball_medial", "x"), ("r_ball_medial", "z")]
-            rows = []
-            for point, axis in spec:
-                target = footprint.p_W[point.split("_", 1)[1]][XYZ.index(axis)]
-                rows.append(pos(point, axis, target, f"{point} {axis} on footprint", k))
-                if settings.no_slip == "all" or k == 0:
-                    rows.append(pos(point, axis, 0.0, f"{point} v{axis} = 0 (no slip)", k, "v_WQ"))
+        if t <= t_s + tol:  # right foot in support (at t₂ the flat foot already implies the hinge)
+            mode = ("flat_with_toes" if t >= t1 - tol else "flat") if t <= t2 + tol else "ball_hinge"
             if k in knot_samples:
-                contact_rows[k] = rows
-            held = {p for p, a in spec if a == "z"}
-            clearance_rows[k] = [] if k in knot_samples else [
-                Row(layout.point_rows("p_WQ", p).start + 2, -settings.contact_sag_m, np.inf,
-                    f"{p} near ground between knots") for p in sorted(held)]
-            clearance_rows[k] += [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, 0.0, np.inf,
-                                      f"r_{p} above ground") for p in FOOT_POINTS if f"r_{p}" not in held]
+                contact_rows[k] = held_rows(layout, footprint, mode, settings.no_slip == "all" or k == 0)
+                clearance_rows[k] = []
+            else:
+                clearance_rows[k] = band_rows(layout, footprint, mode, settings.contact_sag_m, horizontal=False)
+            clearance_rows[k] += unheld_clear_rows(layout, "r", mode, settings.clearance_m)
         else:  # right foot swinging
-            clearance_rows[k] = [Row(layout.point_rows("p_WQ", f"r_{p}").start + 2, settings.clearance_m,
-                                     np.inf, f"r_{p} clears ground") for p in FOOT_POINTS]
+            clearance_rows[k] = unheld_clear_rows(layout, "r", None, settings.clearance_m)
         if t < T - tol:  # left foot swings until it strikes at T (its strike state is the mirror of t = 0)
-            clearance_rows[k] += [Row(layout.point_rows("p_WQ", f"l_{p}").start + 2, settings.clearance_m,
-                                      np.inf, f"l_{p} clears ground") for p in FOOT_POINTS]
+            clearance_rows[k] += unheld_clear_rows(layout, "l", None, settings.clearance_m)
     # Initial posture (Eq 7.29): the rear (left) heel has not passed sl/2 − L_shank beyond its last print.
     shank = model.segment_lengths()["r_shank"]
     heel_x0 = -timing.step_length_m + timing.step_length_m / 2 - shank
@@ -226,8 +156,8 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
 
     tau_scale = np.r_[np.zeros(6), np.ones(model.num_positions - 6)]
     constraints = [
-        selection_constraint("foot contact (placement and no slip)", layout.size, contact_rows),
-        selection_constraint("ground penetration and clearance", layout.size, clearance_rows),
+        selection_constraint(CONTACT_GROUP, layout.size, contact_rows),
+        selection_constraint(CLEARANCE_GROUP, layout.size, clearance_rows),
         zmp_in_polygon(layout, polygons, weight_N),
         FrictionCone(layout, support, settings.friction_coefficient, weight_N),
         zero_wrench_in_flight(layout, flight, weight_N, model.stature_m),
@@ -240,17 +170,7 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
     shift[0] = timing.step_length_m
     linear = mirror_symmetry(motion, model, active, shift)
 
-    lower = model.q_lower[active].copy()
-    upper = model.q_upper[active].copy()
-    for i, idx in enumerate(active):
-        name = model.joint_names[idx]
-        if name == "base_x":
-            lower[i], upper[i] = -2.0 * timing.step_length_m, 2.0 * timing.step_length_m
-        elif name in BASE_RANGE:
-            lower[i], upper[i] = BASE_RANGE[name]
-    lower, upper = _mirror_consistent(model, active, lower, upper)
-    m = settings.num_control_points
-    labels = [f"{model.joint_names[idx]} control point {j}" for idx in active for j in range(m)]
-    problem = PredictionProblem(evaluator, goals, constraints, linear, np.repeat(lower, m),
-                                np.repeat(upper, m), labels, settings.objective_scale)
-    return RunningStep(problem, model, settings, timing, footprint, list(loads), support_bodies, 0)
+    lower, upper, labels = step_variable_bounds(model, active, timing.step_length_m, settings.num_control_points)
+    problem = PredictionProblem(evaluator, goals, constraints, linear, lower, upper, labels,
+                                settings.objective_scale)
+    return RunningStep(problem, model, settings, timing, footprint, list(loads), support_bodies)

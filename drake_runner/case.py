@@ -1,9 +1,9 @@
-"""The running case file (TOML) → a validated ``RunningCase``.
+"""The case file (TOML) → a validated ``GaitCase`` (a running or a walking prediction).
 
-A case fully describes one running prediction. Every field is checked on load; a bad one is refused
+A case fully describes one prediction. Every field is checked on load; a bad one is refused
 with ONE line naming the file, the field, the value and what is allowed (an ``InputError``)::
 
-    motion = "running"                 # required; the only motion this loader knows
+    motion = "running"                 # required: "running" or "walking" (selects the [settings] schema)
     name = "running_3.0"               # optional (default: the file's stem)
     description = "..."                # optional free text
 
@@ -22,6 +22,15 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     points_per_interval = 2            # integer ≥ 0 grid points inside each knot interval
     freeze_set = "running"             # a freeze set of models/freeze_sets.toml
     objective_scale = 1e-4             # > 0
+
+    # walking ([settings] = WalkingSettings fields; see drake_runner/walking/formulation.py)
+    speed_mps = 1.2                    # 0 < v ≤ 3 m/s
+    step_length_m = 0.6                # 0.2 … 1.2 m
+    double_support_fraction = 0.2      # α, 0 < α ≤ 0.5
+    rear_foot_fraction = 0.5           # β, 0 < β < 1
+    knee_target_deg = 60.0             # Eq 34, with knee_half_width_deg = 5.0
+    arm_leg_coupling = true            # Eq 31 on or off
+    num_control_points = 6             # integer ≥ 6
 
     [subject]                          # optional; default: the reference subject (1.77 m, 70.49 kg)
     stature_m = 1.77                   # 1.0 … 2.3 m
@@ -47,7 +56,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     max_iterations = 3000              # integer ≥ 0
     stages = ["feasible", "optimal"]   # subset, in order; [] evaluates the template only
 
-``RunningCase`` is a frozen dataclass: change a field with ``dataclasses.replace`` (or
+``GaitCase`` is a frozen dataclass: change a field with ``dataclasses.replace`` (or
 ``case.with_settings(speed_mps=3.5)``); ``to_dict()`` writes the same schema back (stored in a
 solution's ``summary.json``) and ``case_from_dict`` reads it with the same checks.
 """
@@ -68,6 +77,7 @@ from drake_runner.errors import InputError
 from drake_runner.gait.running_timing import MAX_FORMULA_SPEED_MPS, running_timing
 from drake_runner.running.formulation import RunningSettings
 from drake_runner.solve import SOLVERS, SolveOptions
+from drake_runner.walking.formulation import WalkingSettings
 
 LIMIT_SETS = ("running", "upper_body", "walking")
 REFERENCE_STATURE_M = 1.77
@@ -88,10 +98,10 @@ class LoadSpec:
 
 
 @dataclass(frozen=True)
-class RunningCase:
-    """A validated running case (see the module docstring for the file schema)."""
+class GaitCase:
+    """A validated running or walking case (see the module docstring for the file schema)."""
 
-    settings: RunningSettings
+    settings: RunningSettings | WalkingSettings
     name: str = "running"
     description: str = ""
     stature_m: float | None = None
@@ -102,6 +112,10 @@ class RunningCase:
     loads: tuple[LoadSpec, ...] = ()
     solver: SolveOptions = SolveOptions()
     source: str = "<case>"
+
+    @property
+    def motion(self) -> str:
+        return "walking" if isinstance(self.settings, WalkingSettings) else "running"
 
     def joint_limit_overrides_rad(self) -> dict[str, tuple[float, float]]:
         return {k: (math.radians(lo), math.radians(hi)) for k, (lo, hi) in self.joint_limit_overrides_deg.items()}
@@ -118,13 +132,13 @@ class RunningCase:
                            joint_limit_overrides=self.joint_limit_overrides_rad() or None,
                            with_scene_graph=with_scene_graph)
 
-    def with_settings(self, **changes) -> "RunningCase":
-        """A copy with some ``RunningSettings`` fields changed, re-validated."""
+    def with_settings(self, **changes) -> "GaitCase":
+        """A copy with some ``settings`` fields changed, re-validated."""
         return case_from_dict(_replace_settings(self.to_dict(), changes), self.source)
 
     def to_dict(self) -> dict[str, Any]:
         """The case in the file schema (JSON/TOML-ready)."""
-        out: dict[str, Any] = {"motion": "running", "name": self.name, "description": self.description,
+        out: dict[str, Any] = {"motion": self.motion, "name": self.name, "description": self.description,
                                "settings": dataclasses.asdict(self.settings)}
         subject = {k: v for k, v in (("stature_m", self.stature_m), ("body_mass_kg", self.body_mass_kg))
                    if v is not None}
@@ -192,6 +206,11 @@ class _Checker:
             self.fail(name, value, f"allowed integer ≥ {lo}")
         return int(value)
 
+    def flag(self, name, value) -> bool:
+        if not isinstance(value, bool):
+            self.fail(name, value, "must be true or false")
+        return value
+
     def string(self, name, value, choices: tuple[str, ...] | None = None) -> str:
         if not isinstance(value, str):
             self.fail(name, value, "must be a string")
@@ -219,25 +238,57 @@ def _show(value) -> str:
     return repr(value)
 
 
-# (field, kind, lo, hi, lo_open, hi_open, unit) of the [settings] numbers
-_SETTINGS_NUMBERS = {
-    "level": (-0.001, 0.001, False, False, ""),
-    "level2": (-0.0001, 0.0001, False, False, ""),
-    "foot_offset_m": (0.0, 0.3, False, False, "m"),
-    "friction_coefficient": (0.0, 2.0, True, False, ""),
-    "clearance_m": (0.0, 0.1, False, False, "m"),
-    "torque_weight": (0.0, math.inf, False, False, ""),
-    "impulse_weight": (0.0, math.inf, False, False, ""),
-    "impact_fraction": (0.0, 1.0, True, False, ""),
-    "objective_scale": (0.0, math.inf, True, False, ""),
+@dataclass(frozen=True)
+class _SettingsSchema:
+    """The [settings] table of one motion: its dataclass and each field's check."""
+
+    cls: type
+    numbers: dict[str, tuple]          # field: (lo, hi, lo_open, hi_open, unit)
+    integers: dict[str, int]           # field: minimum
+    choices: dict[str, tuple[str, ...]]
+    flags: tuple[str, ...] = ()
+
+    @property
+    def fields(self) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(self.cls))
+
+
+_SCHEMAS = {
+    "running": _SettingsSchema(RunningSettings, {
+        "level": (-0.001, 0.001, False, False, ""),
+        "level2": (-0.0001, 0.0001, False, False, ""),
+        "foot_offset_m": (0.0, 0.3, False, False, "m"),
+        "friction_coefficient": (0.0, 2.0, True, False, ""),
+        "clearance_m": (0.0, 0.1, False, False, "m"),
+        "torque_weight": (0.0, math.inf, False, False, ""),
+        "impulse_weight": (0.0, math.inf, False, False, ""),
+        "impact_fraction": (0.0, 1.0, True, False, ""),
+        "objective_scale": (0.0, math.inf, True, False, ""),
+    }, {"num_control_points": 7, "points_per_interval": 0}, {"no_slip": ("strike", "all")}),
+    "walking": _SettingsSchema(WalkingSettings, {
+        "speed_mps": (0.0, 3.0, True, False, "m/s"),
+        "step_length_m": (0.2, 1.2, False, False, "m"),
+        "double_support_fraction": (0.0, 0.5, True, False, ""),
+        "rear_foot_fraction": (0.0, 1.0, True, True, ""),
+        "foot_offset_m": (0.0, 0.3, False, False, "m"),
+        "friction_coefficient": (0.0, 2.0, True, False, ""),
+        "clearance_m": (0.0, 0.1, False, False, "m"),
+        "contact_band_m": (0.0, 0.02, False, False, "m"),
+        "torque_weight": (0.0, math.inf, False, False, ""),
+        "knee_target_deg": (0.0, 120.0, False, False, "deg"),
+        "knee_half_width_deg": (0.0, 30.0, False, False, "deg"),
+        "wrist_radius_m": (0.0, 0.2, False, False, "m"),
+        "hip_radius_m": (0.0, 0.3, False, False, "m"),
+        "objective_scale": (0.0, math.inf, True, False, ""),
+    }, {"num_control_points": 6, "points_per_interval": 0}, {},
+        ("arm_leg_coupling", "periodic_accelerations")),
 }
-_SETTINGS_FIELDS = tuple(f.name for f in dataclasses.fields(RunningSettings))
 _TOP_KEYS = ("motion", "name", "description", "settings", "subject", "model", "loads", "solver")
 _LOAD_KEYS = ("name", "segment", "point_m", "weight_N", "force_N")
 _SOLVER_KEYS = ("name", "feasibility_tolerance", "optimality_tolerance", "max_iterations", "stages")
 
 
-def load_case(path: str | Path) -> RunningCase:
+def load_case(path: str | Path) -> GaitCase:
     """Read and validate a running case file."""
     path = Path(path)
     try:
@@ -252,14 +303,15 @@ def load_case(path: str | Path) -> RunningCase:
     return case_from_dict(data, str(path))
 
 
-def case_from_dict(data: dict, source: str = "<case>") -> RunningCase:
+def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
     """Validate a case given as a dict in the file schema (``source`` names it in errors)."""
     from drake_runner.model.anthropometry import load_model_data
 
     c = _Checker(source)
     c.keys(data, "", _TOP_KEYS, required=("motion", "settings"))
-    c.string("motion", data["motion"], ("running",))
-    name = c.string("name", data.get("name", "running"))
+    motion = c.string("motion", data["motion"], tuple(_SCHEMAS))
+    schema = _SCHEMAS[motion]
+    name = c.string("name", data.get("name", motion))
     description = c.string("description", data.get("description", ""))
     model_data = load_model_data()
 
@@ -275,32 +327,37 @@ def case_from_dict(data: dict, source: str = "<case>") -> RunningCase:
 
     # [settings]
     raw = data["settings"]
-    c.keys(raw, "settings", _SETTINGS_FIELDS, required=("speed_mps",))
+    c.keys(raw, "settings", schema.fields, required=("speed_mps",) if motion == "running" else ())
     values: dict[str, Any] = {}
-    values["speed_mps"] = c.number(
-        "settings.speed_mps", raw["speed_mps"], 0.0, MAX_FORMULA_SPEED_MPS, lo_open=True,
-        allowed=f"allowed 0 < speed_mps ≤ {MAX_FORMULA_SPEED_MPS:.2f} m/s (Eq 7.1 holds up to 400 m/min)")
-    for key, (lo, hi, lo_open, hi_open, unit) in _SETTINGS_NUMBERS.items():
+    if motion == "running":
+        values["speed_mps"] = c.number(
+            "settings.speed_mps", raw["speed_mps"], 0.0, MAX_FORMULA_SPEED_MPS, lo_open=True,
+            allowed=f"allowed 0 < speed_mps ≤ {MAX_FORMULA_SPEED_MPS:.2f} m/s (Eq 7.1 holds up to 400 m/min)")
+    for key, (lo, hi, lo_open, hi_open, unit) in schema.numbers.items():
         if key in raw:
             values[key] = c.number(f"settings.{key}", raw[key], lo, hi, lo_open, hi_open, unit)
-    if "no_slip" in raw:
-        values["no_slip"] = c.string("settings.no_slip", raw["no_slip"], ("strike", "all"))
-    if "num_control_points" in raw:
-        values["num_control_points"] = c.integer("settings.num_control_points", raw["num_control_points"], 7)
-    if "points_per_interval" in raw:
-        values["points_per_interval"] = c.integer("settings.points_per_interval", raw["points_per_interval"], 0)
+    for key, allowed in schema.choices.items():
+        if key in raw:
+            values[key] = c.string(f"settings.{key}", raw[key], allowed)
+    for key, minimum in schema.integers.items():
+        if key in raw:
+            values[key] = c.integer(f"settings.{key}", raw[key], minimum)
+    for key in schema.flags:
+        if key in raw:
+            values[key] = c.flag(f"settings.{key}", raw[key])
     if "freeze_set" in raw:
         values["freeze_set"] = c.string("settings.freeze_set", raw["freeze_set"], tuple(sorted(model_data.freeze_sets)))
-    settings = RunningSettings(**values)
-    try:  # the gait formulas' own range (flight phase must exist, step frequency ≤ 320/min)
-        running_timing(settings.speed_mps, stature or model_data.stature_m, settings.level, settings.level2)
-    except InputError as error:
-        c.fail("settings.speed_mps", raw["speed_mps"], f"outside the running gait formulas' range ({error})")
+    settings = schema.cls(**values)
+    if motion == "running":
+        try:  # the gait formulas' own range (flight phase must exist, step frequency ≤ 320/min)
+            running_timing(settings.speed_mps, stature or model_data.stature_m, settings.level, settings.level2)
+        except InputError as error:
+            c.fail("settings.speed_mps", raw["speed_mps"], f"outside the running gait formulas' range ({error})")
 
     # [model]
     model = data.get("model", {})
     c.keys(model, "model", ("limit_set", "torque_scale", "joint_limit_overrides_deg"))
-    limit_set = c.string("model.limit_set", model.get("limit_set", "running"), LIMIT_SETS)
+    limit_set = c.string("model.limit_set", model.get("limit_set", motion), LIMIT_SETS)
     torque_scale = c.number("model.torque_scale", model.get("torque_scale", 1.0), 0.0, 10.0, lo_open=True)
     overrides_raw = model.get("joint_limit_overrides_deg", {})
     if not isinstance(overrides_raw, dict):
@@ -366,6 +423,6 @@ def case_from_dict(data: dict, source: str = "<case>") -> RunningCase:
     options = SolveOptions(solver=solver_name, feasibility_tolerance=feas, optimality_tolerance=opt,
                            max_iterations=iters, stages=tuple(stages))
 
-    return RunningCase(settings=settings, name=name, description=description, stature_m=stature,
+    return GaitCase(settings=settings, name=name, description=description, stature_m=stature,
                        body_mass_kg=mass, limit_set=limit_set, torque_scale=torque_scale,
                        joint_limit_overrides_deg=overrides, loads=tuple(loads), solver=options, source=source)

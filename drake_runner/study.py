@@ -1,14 +1,14 @@
-"""``RunningStudy`` (Moco's vocabulary): a case → the step problem → solve → ``RunningSolution``.
+"""``GaitStudy`` (Moco's vocabulary): a case → the step problem → solve → ``GaitSolution``.
 
 The CLI's ``solve`` command and scripts/notebooks use this one code path::
 
-    from drake_runner.running.case import load_case
-    from drake_runner.running.study import RunningStudy
+    from drake_runner.case import load_case
+    from drake_runner.study import GaitStudy
 
     case = load_case("examples/cases/running_3.0.toml").with_settings(speed_mps=3.2)
-    solution = RunningStudy(case).solve()          # cold start from the kinematic template
+    solution = GaitStudy(case).solve()          # cold start from the kinematic template
     solution.save("results/running_3.2")
-    faster = RunningStudy(case.with_settings(speed_mps=3.5)).solve(x0=solution)   # warm start
+    faster = GaitStudy(case.with_settings(speed_mps=3.5)).solve(x0=solution)   # warm start
 """
 
 from __future__ import annotations
@@ -19,20 +19,21 @@ from pathlib import Path
 import numpy as np
 
 from drake_runner.errors import InputError
-from drake_runner.running.case import RunningCase, load_case
+from drake_runner.case import GaitCase, load_case
 from drake_runner.running.formulation import build_running_step
-from drake_runner.running.template import running_template
-from drake_runner.solution import RunningSolution
+from drake_runner.walking.formulation import build_walking_step
+from drake_runner.solution import GaitSolution
 from drake_runner.solve import SolveOptions, solve
 
 FIT_SAMPLES_PER_CONTROL_POINT = 10
+FORMULATIONS = {"running": build_running_step, "walking": build_walking_step}   # case.motion → step builder
 
 
-class RunningStudy:
-    def __init__(self, case: RunningCase | str | Path):
-        self.case = case if isinstance(case, RunningCase) else load_case(case)
+class GaitStudy:
+    def __init__(self, case: GaitCase | str | Path):
+        self.case = case if isinstance(case, GaitCase) else load_case(case)
         self.model = self.case.build_model()
-        self.step = build_running_step(self.model, self.case.settings, self.case.point_loads())
+        self.step = FORMULATIONS[self.case.motion](self.model, self.case.settings, self.case.point_loads())
 
     @property
     def problem(self):
@@ -49,16 +50,15 @@ class RunningStudy:
 
     def initial_guess(self) -> np.ndarray:
         """The cold start: the kinematic template of the gait timing fitted to this problem's spline."""
-        ev = self.problem.evaluator
         times = self._fit_times()
-        return self._fit(times, running_template(self.model, self.step.timing, times, ev.q_fixed, 0.0))
+        return self._fit(times, self.step.template(times))
 
     def kinematic_warm_up(self, progress: bool = True):
         """The cold start's first stage: the template made kinematically exact (footprints, no
         slip at strike, clearance, symmetry, joint limits) by the nearest motion to it, without
         dynamics — about a second with SNOPT. Returns its ``SolveResult``."""
         ev = self.problem.evaluator
-        q_reference = running_template(self.model, self.step.timing, ev.grid.times_s, ev.q_fixed, 0.0)
+        q_reference = self.step.template(ev.grid.times_s)
         problem = self.step.kinematic_problem(q_reference[:, ev.active])
         options = SolveOptions(solver="snopt", stages=("optimal",), verbose=progress)
         result = solve(problem, self.initial_guess(), options)
@@ -66,7 +66,7 @@ class RunningStudy:
             stage.stage = "kinematic warm-up"
         return result
 
-    def warm_start_from(self, solution: RunningSolution) -> np.ndarray:
+    def warm_start_from(self, solution: GaitSolution) -> np.ndarray:
         """Control points from a previous solution: its x as is when it solved the same spline
         (same step time, control points and active set), else its first step's q(t) refitted here,
         time-scaled to this step time and base_x scaled by the step-length ratio (both steps start
@@ -90,8 +90,8 @@ class RunningStudy:
         q[:, 0] *= timing.step_length_m / float(solution.summary["step_length_m"])
         return self._fit(times, q)
 
-    def solve(self, x0: np.ndarray | RunningSolution | None = None, progress: bool = True) -> RunningSolution:
-        """Solve from ``x0``: None → cold start (template); a ``RunningSolution`` → warm start;
+    def solve(self, x0: np.ndarray | GaitSolution | None = None, progress: bool = True) -> GaitSolution:
+        """Solve from ``x0``: None → cold start (template); a ``GaitSolution`` → warm start;
         an array → those control points. ``progress`` prints the solver's progress to stderr."""
         warm_up = None
         if x0 is None and self.case.solver.stages:
@@ -99,7 +99,7 @@ class RunningStudy:
             x_start, start = warm_up.x, "cold (kinematic template, then kinematic warm-up)"
         elif x0 is None:
             x_start, start = self.initial_guess(), "cold (kinematic template)"
-        elif isinstance(x0, RunningSolution):
+        elif isinstance(x0, GaitSolution):
             x_start, start = self.warm_start_from(x0), f"warm (from {x0.summary.get('name', 'a solution')})"
         else:
             x_start, start = np.asarray(x0, dtype=float), "given x"
@@ -116,10 +116,10 @@ class RunningStudy:
         if warm_up is not None:
             result.stages[:0] = warm_up.stages
             result.wall_time_s += warm_up.wall_time_s
-        return RunningSolution.from_step(self.step, result.x, result=result, case=self.case, start=start)
+        return GaitSolution.from_step(self.step, result.x, result=result, case=self.case, start=start)
 
-    def unsolved(self, x: np.ndarray | None = None) -> RunningSolution:
+    def unsolved(self, x: np.ndarray | None = None) -> GaitSolution:
         """A solution object for x (default: the cold start) without running the solver; honest:
         ``converged`` is False and its violations are recorded."""
         x = self.initial_guess() if x is None else np.asarray(x, dtype=float)
-        return RunningSolution.from_step(self.step, x, result=None, case=self.case, start="not solved")
+        return GaitSolution.from_step(self.step, x, result=None, case=self.case, start="not solved")

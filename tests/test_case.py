@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from drake_runner.errors import InputError
-from drake_runner.running.case import load_case
+from drake_runner.case import load_case
 
 CASES = Path(__file__).resolve().parent.parent / "examples" / "cases"
 SEGMENTS = ("pelvis, spine1, spine2, spine3, thorax, neck, head, r_clavicle, l_clavicle, r_upper_arm, "
@@ -23,6 +23,7 @@ segment = "r_hand"
 point_m = [0.0, 0.0, -0.08]
 weight_N = 18.52
 '''
+WALKING = (CASES / "walking_1.2.toml").read_text()
 
 # (name, text replacing/adding to GOOD, exact message after "<file>: ")
 BAD = [
@@ -82,8 +83,21 @@ BAD = [
      "solver.name = 'knitro': allowed values are 'snopt', 'ipopt'"),
     ("solver stages", GOOD + '[solver]\nstages = ["optimal", "fast"]\n',
      "solver.stages = ['optimal', 'fast']: allowed: a list of distinct 'feasible', 'optimal' (in solve order)"),
-    ("motion", GOOD.replace('"running"', '"walking"', 1),
-     "motion = 'walking': allowed values are 'running'"),
+    ("motion", GOOD.replace('"running"', '"hopping"', 1),
+     "motion = 'hopping': allowed values are 'running', 'walking'"),
+    ("walking field in a running case", GOOD.replace("[settings]", "[settings]\nstep_length_m = 0.6", 1),
+     "unknown key 'settings.step_length_m': allowed keys in [settings] are speed_mps, level, level2, "
+     "foot_offset_m, friction_coefficient, clearance_m, flight_wrench_tolerance_bw, contact_sag_m, "
+     "torque_weight, impulse_weight, impact_fraction, no_slip, num_control_points, points_per_interval, "
+     "freeze_set, objective_scale"),
+    ("walking speed", WALKING.replace("speed_mps = 1.2", "speed_mps = 4.0"),
+     "settings.speed_mps = 4.0: allowed 0 < speed_mps ≤ 3 m/s"),
+    ("walking control points", WALKING.replace("num_control_points = 6", "num_control_points = 5"),
+     "settings.num_control_points = 5: allowed integer ≥ 6"),
+    ("walking flag", WALKING.replace("arm_leg_coupling = true", "arm_leg_coupling = 1"),
+     "settings.arm_leg_coupling = 1: must be true or false"),
+    ("walking double support", WALKING.replace("double_support_fraction = 0.2", "double_support_fraction = 0.7"),
+     "settings.double_support_fraction = 0.7: allowed 0 < double_support_fraction ≤ 0.5"),
 ]
 
 
@@ -140,3 +154,19 @@ def test_shipped_cases():
         s = case.settings
         assert (s.level, s.level2, s.torque_weight, s.impulse_weight, s.impact_fraction) == (
             0.001, 0.0001, 1.0, 0.5, 0.1)
+
+
+def test_shipped_walking_cases():
+    """Walking paper §7.1 and §7.3: 1.2 m/s with 0.6 m steps, and 20 / 40 / 80 lb backpacks (N)."""
+    cases = {p.stem: load_case(p) for p in sorted(CASES.glob("walking_*.toml"))}
+    assert set(cases) == {"walking_1.2", "walking_backpack_20lb", "walking_backpack_40lb", "walking_backpack_80lb"}
+    for case in cases.values():
+        assert case.motion == "walking" and case.limit_set == "walking"
+        assert (case.settings.speed_mps, case.settings.step_length_m, case.settings.num_control_points) == (1.2, 0.6, 6)
+        assert case.to_dict()["motion"] == "walking"
+        assert case.with_settings(speed_mps=1.0).settings.speed_mps == 1.0
+    assert cases["walking_1.2"].loads == ()
+    for pounds in (20, 40, 80):
+        (pack,) = cases[f"walking_backpack_{pounds}lb"].loads
+        assert pack.segment == "thorax" and pack.point_m[0] < 0
+        assert pack.force_N[2] == pytest.approx(-pounds * 0.45359237 * 9.81, abs=0.01)

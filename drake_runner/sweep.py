@@ -1,0 +1,290 @@
+"""A sweep: one case solved for each value of one ``[settings]`` field, in warm-started chains.
+
+The values are split into contiguous chains, one per worker. Each chain starts from the seed (a
+solved results directory given as ``warm_from``; without one its first value is a cold start) at the
+end nearest the seed's value and walks away from it; every next value is warm-started from the last
+converged solution of its chain (``GaitStudy.solve(x0=...)``), or from the seed if none converged.
+
+Workers are processes (``concurrent.futures.ProcessPoolExecutor``) or, given ``scheduler``, the
+workers of a Dask distributed cluster (the optional ``dask`` extra). Workers solve and return the
+solution; this process saves each one (atomically: ``GaitSolution.save``) under ``out_dir`` as
+``<field>_<value>/``, prints each case's start and outcome to stderr and, at the end, writes
+``summary.md`` and ``summary.csv`` (:mod:`drake_runner.tables`). Ctrl-C cancels the queued cases,
+stops the workers and leaves only complete results directories.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import multiprocessing
+import os
+import re
+import signal
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from drake_runner.errors import InputError
+from drake_runner.exports import check_file_target, write_text_atomically
+from drake_runner.case import GaitCase, case_from_dict
+from drake_runner.solution import GaitSolution, check_target
+from drake_runner.tables import case_row, csv_text, markdown_table
+
+SUMMARY_FILES = ("summary.md", "summary.csv")
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+_INTEGER = re.compile(r"[+-]?\d+")
+RANGE_DIGITS = 10          # range values rounded to this many decimals (3.0 + 0.1 → 3.1, not 3.1000000000000005)
+
+
+@dataclass(frozen=True)
+class SweepParam:
+    """The swept ``[settings]`` field and its values, in sweep order."""
+
+    name: str
+    values: tuple[Any, ...]
+
+
+@dataclass
+class SweepCase:
+    """One value of the sweep: its case, results directory and, once solved, its summary (or the
+    error that stopped it)."""
+
+    value: Any
+    case: GaitCase
+    directory: Path
+    start: str = ""
+    summary: dict[str, Any] | None = None
+    error: str | None = None
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.summary and self.summary["converged"])
+
+    def row(self, field_name: str) -> dict[str, Any]:
+        base = {field_name: self.value, "dir": self.directory.name, "start": self.start}
+        if self.summary is None:
+            return {**base, "converged": False, "error": self.error or "not run"}
+        return {**base, **case_row(self.case.name, self.summary)}
+
+
+def sweep_param(case: GaitCase, name: str, values, source: str | None = None) -> SweepParam:
+    """The swept field ``name`` with ``values``, each validated by the case schema
+    (``case.with_settings``); errors name ``source`` (the --param text) when given."""
+    where = f"--param {source}: " if source else ""
+    values = tuple(values)
+    if not values:
+        raise InputError(f"{where}no values to sweep")
+    if len(set(values)) != len(values):
+        raise InputError(f"{where}a value is repeated ({', '.join(map(str, values))})")
+    for value in values:
+        try:
+            case.with_settings(**{name: value})
+        except InputError as error:
+            raise InputError(f"{where}{error}") from None
+    return SweepParam(name, values)
+
+
+def parse_param(spec: str, case: GaitCase) -> SweepParam:
+    """``NAME=START:STOP:STEP`` (stop included when on the grid) or ``NAME=V1,V2,...``; NAME a
+    ``[settings]`` field of ``case`` (:func:`sweep_param` validates the values)."""
+    fields = ", ".join(f.name for f in dataclasses.fields(case.settings))
+    name, sep, text = spec.partition("=")
+    syntax = (f"--param {spec}: expected NAME=START:STOP:STEP or NAME=V1,V2,... with NAME a [settings] "
+              f"field ({fields})")
+    if not sep or not name.strip() or not text.strip():
+        raise InputError(syntax)
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3 or not all(_NUMBER.fullmatch(p.strip()) for p in parts):
+            raise InputError(syntax)
+        values = _range(spec, *(_scalar(p) for p in parts))
+    else:
+        values = tuple(_scalar(v) for v in text.split(","))
+        if "" in values:
+            raise InputError(syntax)
+    return sweep_param(case, name.strip(), values, spec)
+
+
+def _scalar(text: str):
+    text = text.strip()
+    if _INTEGER.fullmatch(text):
+        return int(text)
+    if _NUMBER.fullmatch(text):
+        return float(text)
+    return text
+
+
+def _range(spec: str, start, stop, step) -> tuple:
+    if step == 0:
+        raise InputError(f"--param {spec}: STEP must not be 0")
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if count < 1:
+        raise InputError(f"--param {spec}: no values from START to STOP with this STEP's sign")
+    if all(isinstance(v, int) for v in (start, stop, step)):
+        return tuple(start + i * step for i in range(count))
+    return tuple(round(start + i * step, RANGE_DIGITS) for i in range(count))
+
+
+def plan(case: GaitCase, param: SweepParam, out_dir: Path) -> list[SweepCase]:
+    """The sweep's cases, each with its own name and results directory ``<field>_<value>``."""
+    return [SweepCase(value, dataclasses.replace(case.with_settings(**{param.name: value}),
+                                                 name=f"{case.name} {param.name}={value}"),
+                      out_dir / f"{param.name}_{value}")
+            for value in param.values]
+
+
+def chains(cases: list[SweepCase], workers: int, seed_value=None) -> list[list[SweepCase]]:
+    """Contiguous chains of near-equal length, one per worker (at most one per case), each ordered
+    to start at the end nearest ``seed_value`` when the values are numbers."""
+    n = max(1, min(workers, len(cases)))
+    size, extra = divmod(len(cases), n)
+    out, i = [], 0
+    for k in range(n):
+        chain = cases[i:i + size + (k < extra)]
+        i += len(chain)
+        if _is_number(seed_value) and all(_is_number(c.value) for c in chain) \
+                and abs(chain[-1].value - seed_value) < abs(chain[0].value - seed_value):
+            chain = chain[::-1]
+        out.append(chain)
+    return out
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def solve_case(case_data: dict, source: str, x0: GaitSolution | None) -> GaitSolution:
+    """Worker task: solve one case (cold when ``x0`` is None) and return the solution without its
+    model (so it pickles)."""
+    from drake_runner.study import GaitStudy
+
+    solution = GaitStudy(case_from_dict(case_data, source)).solve(x0=x0, progress=False)
+    return dataclasses.replace(solution, model=None)
+
+
+@dataclass
+class _Chain:
+    cases: list[SweepCase]
+    x0: GaitSolution | None        # warm start of the next case: the last converged solution
+
+
+def run_sweep(case: GaitCase, param: SweepParam, out_dir: str | Path, *, jobs: int | None = None,
+              warm_from: str | Path | None = None, scheduler: str | None = None, force: bool = False,
+              log: TextIO | None = None) -> list[SweepCase]:
+    """Solve every value of ``param`` (see the module docstring); returns the cases in value order,
+    each with its summary or error. Existing results are refused unless ``force`` (checked before
+    anything is solved). Progress goes to ``log`` (default: stderr)."""
+    out_dir = Path(out_dir)
+    cases = plan(case, param, out_dir)
+    for c in cases:
+        check_target(c.directory, force)
+    for name in SUMMARY_FILES:
+        check_file_target(out_dir / name, force)
+    if jobs is not None and jobs < 1:
+        raise InputError(f"--jobs {jobs}: must be an integer ≥ 1")
+    seed = GaitSolution.load(warm_from) if warm_from is not None else None
+    seed_value = seed.summary.get("case", {}).get("settings", {}).get(param.name) if seed else None
+    started = time.perf_counter()
+
+    def say(text: str) -> None:
+        print(f"[sweep {time.perf_counter() - started:7.1f} s] {text}", file=log or sys.stderr, flush=True)
+
+    with _Workers(scheduler, jobs) as (executor, workers):
+        planned = [_Chain(chain, seed) for chain in chains(cases, workers, seed_value)]
+        say(f"{len(cases)} value(s) of {param.name} in {len(planned)} chain(s) on "
+            f"{scheduler or f'{len(planned)} process(es)'}; seed: {warm_from or 'cold start'}")
+        running: dict[Future, tuple[_Chain, SweepCase]] = {}
+
+        def submit(chain: _Chain) -> None:
+            c = chain.cases.pop(0)
+            c.start = "cold" if chain.x0 is None else f"warm from {chain.x0.summary.get('name', 'seed')}"
+            say(f"{param.name}={c.value}: solving ({c.start})")
+            running[executor.submit(solve_case, c.case.to_dict(), c.case.source, chain.x0)] = (chain, c)
+
+        for chain in planned:
+            submit(chain)
+        finished = 0
+        while running:
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                chain, c = running.pop(future)
+                finished += 1
+                try:
+                    solution = future.result()
+                except Exception as error:   # a failed case is a row of the table, not the end of the sweep
+                    c.error = f"{type(error).__name__}: {error}".splitlines()[0]
+                else:
+                    solution.save(c.directory, force=force)
+                    c.summary = solution.summary
+                    chain.x0 = solution if solution.converged else chain.x0
+                say(f"{param.name}={c.value}: {_outcome(c)} ({finished}/{len(cases)} done)")
+                if chain.cases:
+                    submit(chain)
+    rows = [c.row(param.name) for c in cases]
+    write_text_atomically(out_dir / "summary.csv", csv_text(rows))
+    write_text_atomically(out_dir / "summary.md", f"# Sweep of {param.name} ({case.name})\n\n"
+                                                  f"seed: {warm_from or 'cold start'}\n\n{markdown_table(rows)}")
+    say(f"done: {sum(c.converged for c in cases)}/{len(cases)} converged; {out_dir / 'summary.md'}")
+    return cases
+
+
+def _outcome(c: SweepCase) -> str:
+    if c.summary is None:
+        return f"FAILED: {c.error}"
+    s = c.summary
+    stages = ", ".join(f"{st['stage']} ({st['solver']}: {st['status']})" for st in s["stages"])
+    state = "converged" if s["converged"] else "NOT CONVERGED"
+    return (f"{stages}; {state}, objective {s['objective']:.6g}, wall {s['wall_time_s']:.1f} s "
+            f"→ {c.directory}")
+
+
+class _Workers:
+    """Context manager → (executor, number of workers): a process pool of ``jobs`` (default: the
+    core count) processes, or a Dask cluster's executor with ``jobs`` (default: its thread count)
+    chains. Leaving on an exception (Ctrl-C included) cancels the queued tasks and ends the pool's
+    processes at once."""
+
+    def __init__(self, scheduler: str | None, jobs: int | None):
+        self.scheduler, self.jobs = scheduler, jobs
+        self.client = None
+
+    def __enter__(self) -> tuple[Executor, int]:
+        if self.scheduler is None:
+            workers = self.jobs or os.cpu_count() or 1
+            self.executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                                initializer=_ignore_sigint)
+            return self.executor, workers
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError("--scheduler needs Dask's distributed scheduler, an optional extra: "
+                             "python3 -m pip install -e '.[dask]'") from None
+        try:
+            self.client = Client(self.scheduler, timeout="20s")
+        except OSError as error:
+            raise InputError(f"--scheduler {self.scheduler}: cannot connect ({error})") from None
+        self.executor = self.client.get_executor(pure=False)
+        return self.executor, self.jobs or max(1, sum(self.client.nthreads().values()))
+
+    def __exit__(self, exc_type, *_) -> None:
+        if self.client is not None:
+            self.executor.shutdown(wait=exc_type is None)     # wait=False cancels unfinished tasks
+            self.client.close()
+        elif exc_type is None:
+            self.executor.shutdown(wait=True)
+        else:
+            processes = list(self.executor._processes.values())   # no public API for this on 3.11
+            self.executor.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                process.terminate()
+            for process in processes:
+                process.join(timeout=10)
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the sweep's process, which stops them and saves nothing half-done."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -1,0 +1,1 @@
+"""Walking prediction: the one-step formulation of the walking paper (seed 001)."""

@@ -1,0 +1,145 @@
+"""``drake-runner sweep``: --param validation (exact messages), warm-started chains in parallel
+processes from the solved 3.0 m/s directory (tests/conftest.py), the same on a Dask LocalCluster on
+loopback, unconverged values kept in the table with exit status 1, and Ctrl-C leaving only complete
+results directories and no worker behind."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from drake_runner.cli import main
+from drake_runner.running.formulation import RunningSettings
+from drake_runner.solution import GaitSolution
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE = ROOT / "examples/cases/running_3.0.toml"
+SETTINGS = ", ".join(f.name for f in dataclasses.fields(RunningSettings))
+TINY = '''motion = "running"
+name = "tiny"
+[settings]
+speed_mps = 3.0
+num_control_points = 7
+points_per_interval = 0
+[solver]
+stages = []
+'''
+
+
+def _rows(out: Path) -> list[dict]:
+    with open(out / "summary.csv") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize("param, message", [
+    ("speed=2.5:5.0:0.5",
+     f"--param speed=2.5:5.0:0.5: {CASE}: unknown key 'settings.speed': allowed keys in [settings] are {SETTINGS}"),
+    ("speed_mps=2.5:7.0:0.5",
+     f"--param speed_mps=2.5:7.0:0.5: {CASE}: settings.speed_mps = 7.0: allowed 0 < speed_mps ≤ 6.67 m/s "
+     "(Eq 7.1 holds up to 400 m/min)"),
+    ("speed_mps=2.5:5.0",
+     "--param speed_mps=2.5:5.0: expected NAME=START:STOP:STEP or NAME=V1,V2,... with NAME a [settings] "
+     f"field ({SETTINGS})"),
+    ("speed_mps=5.0:2.5:0.5", "--param speed_mps=5.0:2.5:0.5: no values from START to STOP with this STEP's sign"),
+    ("num_control_points=8,9.5",
+     f"--param num_control_points=8,9.5: {CASE}: settings.num_control_points = 9.5: must be an integer"),
+    ("speed_mps=3.0,3.0", "--param speed_mps=3.0,3.0: a value is repeated (3.0, 3.0)"),
+])
+def test_bad_param_is_one_line_naming_the_field(tmp_path, capsys, param, message):
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(CASE), "--param", param, "--out", str(out)]) == 2
+    assert capsys.readouterr().err == f"drake-runner: {message}\n"
+    assert not out.exists()
+
+
+def test_scheduler_without_dask_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)           # import distributed → ImportError
+    assert main(["sweep", str(CASE), "--param", "speed_mps=3.1", "--out", str(tmp_path / "s"),
+                 "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert capsys.readouterr().err == ("drake-runner: --scheduler needs Dask's distributed scheduler, an optional "
+                                       "extra: python3 -m pip install -e '.[dask]'\n")
+
+
+def test_warm_sweep_in_two_processes(running_3_0_dir, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(CASE), "--param", "speed_mps=3.05,3.1", "--out", str(out), "--jobs", "2",
+                 "--warm-from", str(running_3_0_dir)]) == 0
+    err = capsys.readouterr().err
+    assert "2 value(s) of speed_mps in 2 chain(s) on 2 process(es)" in err
+    rows = _rows(out)
+    assert [float(r["speed_mps"]) for r in rows] == [3.05, 3.1]
+    for row in rows:
+        assert row["converged"] == "True" and row["start"] == "warm from running_3.0"
+        assert f"speed_mps={float(row['speed_mps'])}: optimal (snopt" in err
+        solution = GaitSolution.load(out / row["dir"])
+        s = solution.summary
+        assert solution.converged and s["start"].startswith("warm") and s["speed_mps"] == float(row["speed_mps"])
+        assert float(row["objective"]) == s["objective"] and float(row["wall_time_s"]) == s["wall_time_s"]
+        assert float(row["peak_knee_torque_Nm"]) == s["peak_knee_torque_Nm"]
+    table = (out / "summary.md").read_text()
+    assert table.count("| yes |") == 2 and "| speed_mps_3.05 |" in table and "| speed_mps_3.1 |" in table
+
+
+def test_sweep_on_a_dask_local_cluster(running_3_0_dir, tmp_path, capsys):
+    from distributed import LocalCluster
+
+    out = tmp_path / "sweep"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        assert main(["sweep", str(CASE), "--param", "speed_mps=3.1", "--out", str(out),
+                     "--warm-from", str(running_3_0_dir), "--scheduler", address]) == 0
+    assert f"in 1 chain(s) on {address}" in capsys.readouterr().err
+    (row,) = _rows(out)
+    assert row["converged"] == "True"
+    assert GaitSolution.load(out / "speed_mps_3.1").converged
+
+
+def test_unconverged_values_stay_in_the_table_exit_1(tmp_path, capsys):
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY)
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(case), "--param", "speed_mps=3.0:3.1:0.1", "--out", str(out), "--jobs", "1"]) == 1
+    assert "NOT CONVERGED: speed_mps=3.0, speed_mps=3.1" in capsys.readouterr().out
+    rows = _rows(out)
+    assert [(r["speed_mps"], r["converged"]) for r in rows] == [("3.0", "False"), ("3.1", "False")]
+    assert (out / "summary.md").read_text().count("| **NO** |") == 2
+    assert all(not GaitSolution.load(out / r["dir"]).converged for r in rows)
+    # the results are there now: a second sweep refuses them without --force
+    assert main(["sweep", str(case), "--param", "speed_mps=3.0:3.1:0.1", "--out", str(out)]) == 2
+    assert "already exists" in capsys.readouterr().err
+
+
+def _workers(pid: int) -> list[int]:
+    """The sweep's worker processes (spawned multiprocessing children of ``pid``)."""
+    children = [int(c) for task in Path(f"/proc/{pid}/task").iterdir()
+                for c in (task / "children").read_text().split()]
+    return [c for c in children if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+
+
+def test_ctrl_c_stops_the_workers_and_leaves_no_results(running_3_0_dir, tmp_path):
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "drake_runner.cli", "sweep", str(CASE), "--param",
+                             "speed_mps=3.05,3.1", "--out", str(out), "--jobs", "2", "--warm-from",
+                             str(running_3_0_dir)], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    lines = []
+    while len(lines) < 3:                        # the plan, then "solving" for both values
+        lines.append(proc.stderr.readline())
+    assert all("solving" in line for line in lines[1:]), lines
+    time.sleep(5)                               # the workers are inside their solves
+    workers = _workers(proc.pid)
+    assert len(workers) == 2
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 130
+    assert "drake-runner: interrupted" in proc.stderr.read()
+    for pid in workers:
+        assert not Path(f"/proc/{pid}").exists(), f"worker {pid} still running"
+    assert not out.exists() or not any(out.iterdir())
