@@ -11,7 +11,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     speed_mps = 3.0                    # 0 < v ≤ 6.67 m/s (Eq 7.1 holds up to 400 m/min)
     level = 0.001                      # skill, -0.001 … 0.001 (Eq 7.1)
     level2 = 0.0001                    # skill, -0.0001 … 0.0001 (Eq 7.3)
-    foot_offset_m = 0.01               # D_f, 0 … 0.3 m
+    foot_offset_m = 0.01               # D_f, 0 … 0.5 m
     friction_coefficient = 0.8         # > 0 … 2
     clearance_m = 0.001                # ≥ 0 … 0.1 m
     torque_weight = 1.0                # ≥ 0
@@ -22,6 +22,8 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     points_per_interval = 2            # integer ≥ 0 grid points inside each knot interval
     freeze_set = "running"             # a freeze set of models/freeze_sets.toml
     objective_scale = 1e-4             # > 0
+    arm_leg_coupling = false           # thesis Eq 10.3 (upper-body motion, ch. 10)
+    yaw_weight = 0.0                   # ≥ 0, w_Y of Eq 10.2d on the normalised yaw moment (0: off)
 
     # walking ([settings] = WalkingSettings fields; see drake_runner/walking/formulation.py)
     speed_mps = 1.2                    # 0 < v ≤ 3 m/s
@@ -139,7 +141,8 @@ class GaitCase:
     def to_dict(self) -> dict[str, Any]:
         """The case in the file schema (JSON/TOML-ready)."""
         out: dict[str, Any] = {"motion": self.motion, "name": self.name, "description": self.description,
-                               "settings": dataclasses.asdict(self.settings)}
+                               "settings": {k: v for k, v in dataclasses.asdict(self.settings).items()
+                                            if v is not None and v != math.inf}}   # None, inf: the defaults
         subject = {k: v for k, v in (("stature_m", self.stature_m), ("body_mass_kg", self.body_mass_kg))
                    if v is not None}
         if subject:
@@ -186,11 +189,11 @@ class _Checker:
                 raise InputError(f"{self.source}: missing key '{name}': required in {where}")
 
     def number(self, name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False, unit="",
-               allowed: str | None = None) -> float:
+               allowed: str | None = None, allow_inf: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(name, value, f"must be a number{f' ({unit})' if unit else ''}")
         v = float(value)
-        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        ok = (math.isfinite(v) or (allow_inf and v == math.inf)) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
         if not ok:
             if allowed is None:
                 left = "" if lo == -math.inf else f"{_g(lo)} {'<' if lo_open else '≤'} "
@@ -247,6 +250,7 @@ class _SettingsSchema:
     integers: dict[str, int]           # field: minimum
     choices: dict[str, tuple[str, ...]]
     flags: tuple[str, ...] = ()
+    unbounded: tuple[str, ...] = ()    # numbers that may be inf (e.g. a straight path's radius)
 
     @property
     def fields(self) -> tuple[str, ...]:
@@ -257,14 +261,19 @@ _SCHEMAS = {
     "running": _SettingsSchema(RunningSettings, {
         "level": (-0.001, 0.001, False, False, ""),
         "level2": (-0.0001, 0.0001, False, False, ""),
-        "foot_offset_m": (0.0, 0.3, False, False, "m"),
+        "foot_offset_m": (0.0, 0.5, False, False, "m"),   # thesis Table 10.3 goes to D_f = 0.35 m
         "friction_coefficient": (0.0, 2.0, True, False, ""),
         "clearance_m": (0.0, 0.1, False, False, "m"),
         "torque_weight": (0.0, math.inf, False, False, ""),
         "impulse_weight": (0.0, math.inf, False, False, ""),
         "impact_fraction": (0.0, 1.0, True, False, ""),
         "objective_scale": (0.0, math.inf, True, False, ""),
-    }, {"num_control_points": 7, "points_per_interval": 0}, {"no_slip": ("strike", "all")}),
+        "step_length_m": (0.2, 3.0, False, False, "m"),
+        "path_radius_m": (0.5, math.inf, False, False, "m"),
+        "yaw_weight": (0.0, math.inf, False, False, ""),
+    }, {"num_control_points": 7, "points_per_interval": 0},
+        {"no_slip": ("strike", "all"), "formulation": ("step", "stride"), "turn": ("left", "right")},
+        ("arm_leg_coupling",), unbounded=("path_radius_m",)),
     "walking": _SettingsSchema(WalkingSettings, {
         "speed_mps": (0.0, 3.0, True, False, "m/s"),
         "step_length_m": (0.2, 1.2, False, False, "m"),
@@ -335,7 +344,8 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
             allowed=f"allowed 0 < speed_mps ≤ {MAX_FORMULA_SPEED_MPS:.2f} m/s (Eq 7.1 holds up to 400 m/min)")
     for key, (lo, hi, lo_open, hi_open, unit) in schema.numbers.items():
         if key in raw:
-            values[key] = c.number(f"settings.{key}", raw[key], lo, hi, lo_open, hi_open, unit)
+            values[key] = c.number(f"settings.{key}", raw[key], lo, hi, lo_open, hi_open, unit,
+                                   allow_inf=key in schema.unbounded)
     for key, allowed in schema.choices.items():
         if key in raw:
             values[key] = c.string(f"settings.{key}", raw[key], allowed)
@@ -348,9 +358,13 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
     if "freeze_set" in raw:
         values["freeze_set"] = c.string("settings.freeze_set", raw["freeze_set"], tuple(sorted(model_data.freeze_sets)))
     settings = schema.cls(**values)
+    if motion == "running" and math.isfinite(settings.path_radius_m) and settings.formulation != "stride":
+        c.fail("settings.path_radius_m", raw["path_radius_m"],
+               "a curved path needs formulation = \"stride\" (the step's mirror symmetry holds only on a straight line)")
     if motion == "running":
         try:  # the gait formulas' own range (flight phase must exist, step frequency ≤ 320/min)
-            running_timing(settings.speed_mps, stature or model_data.stature_m, settings.level, settings.level2)
+            running_timing(settings.speed_mps, stature or model_data.stature_m, settings.level, settings.level2,
+                           settings.step_length_m)
         except InputError as error:
             c.fail("settings.speed_mps", raw["speed_mps"], f"outside the running gait formulas' range ({error})")
 

@@ -71,13 +71,17 @@ def plot_grf_overlay(solutions: dict[str, GaitSolution]):
 
 
 def plot_joint_angles_overlay(solutions: dict[str, GaitSolution]):
-    """Right hip, knee and ankle flexion (degrees) of every case over the gait cycle."""
-    fig, axes = new_figure(3, 1, sharex=True, figsize=(7, 8))
+    """Right hip, knee and ankle flexion and the spine's forward flexion (the sum of its four bend
+    joints; walking paper Figs 18-21: it grows with the backpack), degrees, of every case over the
+    gait cycle."""
+    fig, axes = new_figure(4, 1, sharex=True, figsize=(7, 10))
     for label, sol in solutions.items():
         for ax, (joint, _) in zip(axes, JOINT_ANGLES):
             ax.plot(sol.cycle_percent(), np.degrees(sol.q_of(joint)), label=_legend(label, sol))
+        axes[-1].plot(sol.cycle_percent(), np.degrees(sol.spine_flexion_rad()), label=_legend(label, sol))
     for ax, (_, name) in zip(axes, JOINT_ANGLES):
         _finish(ax, f"right {name} (deg)")
+    _finish(axes[-1], "spine flexion (deg)")
     axes[-1].set_xlabel(CYCLE_LABEL)
     axes[0].set_title("joint angles")
     fig.tight_layout()

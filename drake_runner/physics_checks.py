@@ -53,3 +53,30 @@ def distance_outside_polygon_m(p_xy: np.ndarray, polygon_ccw: np.ndarray) -> flo
         inward = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
         worst = max(worst, -float(inward @ (p_xy - p_a)))
     return worst
+
+
+@dataclass(frozen=True)
+class CentripetalBalance:
+    """Over one stride on a circle: the mean horizontal ground force toward the marker (N) and
+    the centripetal force m·v²/r the centre of mass's mean path needs (v its mean speed, r its mean
+    distance from the marker)."""
+
+    inward_N: float
+    required_N: float
+
+    @property
+    def ratio(self) -> float:
+        return self.inward_N / self.required_N
+
+
+def centripetal_balance(t_s: np.ndarray, com_m: np.ndarray, grf_N: np.ndarray, mass_kg: float,
+                        center_xy_m: np.ndarray) -> CentripetalBalance:
+    """Trapezoidal means over the samples of (GRF_xy · unit vector COM → marker) and of the COM's
+    horizontal speed and distance from the marker."""
+    d = np.asarray(center_xy_m, float)[None, :] - com_m[:, :2]
+    r = np.linalg.norm(d, axis=1)
+    inward = np.einsum("ij,ij->i", grf_N[:, :2], d / r[:, None])
+    span = t_s[-1] - t_s[0]
+    mean = lambda f: float(np.trapezoid(f, t_s) / span)
+    speed = np.linalg.norm(np.gradient(com_m[:, :2], t_s, axis=0), axis=1)
+    return CentripetalBalance(mean(inward), mass_kg * mean(speed) ** 2 / mean(r))

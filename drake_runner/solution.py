@@ -42,7 +42,8 @@ import numpy as np
 
 from drake_runner.dynamics.whole_body import SharedSupport
 from drake_runner.errors import InputError
-from drake_runner.figures import new_figure, save_png
+from drake_runner import plots
+from drake_runner.figures import save_png
 
 SAMPLE_RATE_HZ = 250.0            # ≥ 200 Hz as issue 4 asks
 GRAVITY_M_S2 = 9.81
@@ -50,8 +51,10 @@ NUM_BASE = 6
 GRF_COLUMNS = ("grf_x_N", "grf_y_N", "grf_z_N")
 ZMP_COLUMNS = ("zmp_x_m", "zmp_y_m")
 COM_COLUMNS = ("com_x_m", "com_y_m", "com_z_m")
+SPINE_BENDS = ("spine1_bend", "spine2_bend", "spine3_bend", "spine4_bend")
 FOOT_GRF_COLUMNS = tuple(f"grf_{side}_{axis}_N" for side in "rl" for axis in "xyz")
-PLOT_FILES = ("knee_torque.png", "grf.png", "stick_figure.png")
+PLOT_FILES = ("knee_torque.png", "grf.png", "stick_figure.png", "joint_torques.png", "gait_determinants.png",
+              "zmp_path.png")
 
 
 def _json_ready(value):
@@ -107,16 +110,18 @@ class GaitSolution:
     @classmethod
     def from_step(cls, step, x: np.ndarray, *, result=None, case=None, start: str = "given x",
                   sample_rate_hz: float = SAMPLE_RATE_HZ) -> "GaitSolution":
-        """Sample the step ``step`` (a ``RunningStep``) at control points ``x`` and mirror it into a
-        stride. ``result`` is the ``SolveResult`` that produced x, or None for an unsolved x (then
+        """Sample the problem ``step`` (a ``GaitStep``) at control points ``x``; a one-step problem
+        is mirrored into a stride, a stride problem (``covers_stride``) sampled as it is. ``result`` is the ``SolveResult`` that produced x, or None for an unsolved x (then
         ``converged`` is False and ``iterations`` 0). ``case`` (a ``GaitCase``) is recorded."""
         x = np.asarray(x, dtype=float)
         model, timing, problem = step.model, step.timing, step.problem
         evaluator = problem.evaluator
         layout = evaluator.dynamics.layout
         T, sl = timing.step_time_s, timing.step_length_m
-        n = int(math.ceil(T * sample_rate_hz))
-        t_step = np.linspace(0.0, T, n + 1)
+        stride = getattr(step, "covers_stride", False)
+        duration = evaluator.motion.duration_s
+        n = int(math.ceil(duration * sample_rate_hz))
+        t_step = np.linspace(0.0, duration, n + 1)
         q, v, vdot = evaluator.states(x, t_step)
         supports = [step.support_at(t) for t in t_step]
         y = np.array([evaluator.dynamics.evaluate(q[k], v[k], vdot[k], supports[k]) for k in range(len(t_step))])
@@ -130,17 +135,20 @@ class GaitSolution:
             zmp = np.column_stack([-M_O[:, 1] / grf[:, 2], M_O[:, 0] / grf[:, 2]])  # M_O = p × F + M_z ẑ
         zmp[~in_support | ~(grf[:, 2] > 0)] = np.nan
 
-        # second step: the mirror image, one step length forward (drop its first sample: t = T twice)
-        shift = np.zeros(model.num_positions)
-        shift[0] = sl
-        flip = np.array([1.0, -1.0, 1.0])
-        t_all = np.r_[t_step, T + t_step[1:]]
-        q_all = np.vstack([q, model.mirror(q[1:]) + shift])
-        tau_all = np.vstack([tau, model.mirror(tau[1:])])[:, NUM_BASE:]
-        grf_all = np.vstack([grf, grf[1:] * flip])
-        zmp_all = np.vstack([zmp, np.column_stack([zmp[1:, 0] + sl, -zmp[1:, 1]])])
-        com_all = np.vstack([com, com[1:] * flip + np.array([sl, 0.0, 0.0])])
-        feet_all = np.vstack([feet, feet[1:, ::-1] * flip]).reshape(-1, 6)   # mirrored: right ↔ left
+        if stride:
+            t_all, q_all, tau_all, grf_all, zmp_all, com_all = t_step, q, tau[:, NUM_BASE:], grf, zmp, com
+            feet_all = feet.reshape(-1, 6)
+        else:   # second step: the mirror image, one step length forward (drop its first sample: t = T twice)
+            shift = np.zeros(model.num_positions)
+            shift[0] = sl
+            flip = np.array([1.0, -1.0, 1.0])
+            t_all = np.r_[t_step, T + t_step[1:]]
+            q_all = np.vstack([q, model.mirror(q[1:]) + shift])
+            tau_all = np.vstack([tau, model.mirror(tau[1:])])[:, NUM_BASE:]
+            grf_all = np.vstack([grf, grf[1:] * flip])
+            zmp_all = np.vstack([zmp, np.column_stack([zmp[1:, 0] + sl, -zmp[1:, 1]])])
+            com_all = np.vstack([com, com[1:] * flip + np.array([sl, 0.0, 0.0])])
+            feet_all = np.vstack([feet, feet[1:, ::-1] * flip]).reshape(-1, 6)   # mirrored: right ↔ left
 
         names = list(model.position_names)
         joints = names[NUM_BASE:]
@@ -160,7 +168,8 @@ class GaitSolution:
             "support_time_s": timing.support_time_s,
             "stride_time_s": 2 * T,
             "timing": {k: float(v) for k, v in dataclasses.asdict(timing).items()},
-            "sample_rate_hz": n / T,
+            "sample_rate_hz": n / duration,
+            "formulation": "stride" if stride else "step",
             "converged": converged,
             "solved": result is not None and bool(result.stages),
             "start": start,
@@ -183,6 +192,8 @@ class GaitSolution:
                                 "point_m": l.p_BL_m.tolist()} for l in step.loads],
         }
         summary["peak_grf_bw"] = {k: v / body_weight for k, v in summary["peak_grf_N"].items()}
+        spine = sum(q_all[:, names.index(name)] for name in SPINE_BENDS)
+        summary["mean_spine_flexion_deg"] = float(np.degrees(np.mean(spine)))   # walking paper Figs 18-21
         if not converged:
             from drake_runner.problem import format_violation_report
 
@@ -222,6 +233,10 @@ class GaitSolution:
 
     def q_of(self, name: str) -> np.ndarray:
         return self.q[:, self.position_names.index(name)]
+
+    def spine_flexion_rad(self) -> np.ndarray:
+        """Forward flexion of the spine relative to the pelvis: the sum of its four bend joints."""
+        return sum(self.q_of(name) for name in SPINE_BENDS)
 
     def columns(self) -> list[str]:
         return (["t_s"] + self.position_names + [f"tau_{j}_Nm" for j in self.tau_joint_names]
@@ -303,81 +318,24 @@ class GaitSolution:
         ones already there. Returns the files written."""
         return _write_plots(self, Path(directory), only_missing)
 
+    # the figures of drake_runner.plots, as methods (each returns a matplotlib Figure)
     def plot_knee_torque(self):
-        """Knee flexion torque (N·m) of both legs over the gait cycle (right foot strike = 0 %)."""
-        fig, ax = new_figure()
-        pct = self.cycle_percent()
-        ax.plot(pct, self.tau_of("r_knee_flexion"), "C0-", label="right knee")
-        ax.plot(pct, self.tau_of("l_knee_flexion"), "C1--", label="left knee")
-        ax.axvline(50.0, color="0.7", lw=0.8)
-        ax.set_xlabel("gait cycle (% of stride, from right foot strike)")
-        ax.set_ylabel("knee flexion torque (N·m)")
-        ax.set_title(self._title("knee torque"))
-        ax.legend()
-        ax.grid(alpha=0.3)
-        return fig
+        return plots.knee_torque(self)
 
     def plot_grf(self):
-        """The three ground reaction components (body weights) over the gait cycle."""
-        fig, axes = new_figure(3, 1, sharex=True, figsize=(7, 7))
-        bw = float(self.summary.get("body_weight_N") or self.summary["total_mass_kg"] * GRAVITY_M_S2)
-        pct = self.cycle_percent()
-        for ax, i, label in zip(axes, (2, 0, 1), ("vertical (z)", "forward (x)", "lateral (y)")):
-            ax.plot(pct, self.grf_N[:, i] / bw, "k-", label="total")
-            if self.grf_feet_N is not None:
-                ax.plot(pct, self.grf_feet_N[:, i] / bw, "C3--", lw=0.9, label="right foot")
-                ax.plot(pct, self.grf_feet_N[:, 3 + i] / bw, "C0:", lw=0.9, label="left foot")
-            ax.set_ylabel(f"{label} GRF (BW)")
-            ax.axvline(50.0, color="0.7", lw=0.8)
-            ax.grid(alpha=0.3)
-        axes[-1].set_xlabel("gait cycle (% of stride, from right foot strike)")
-        axes[0].legend(fontsize=7)
-        axes[0].set_title(self._title("ground reaction force"))
-        fig.tight_layout()
-        return fig
+        return plots.grf(self)
 
     def plot_stick_figure(self, model=None, num_frames: int = 8, spacing_m: float = 0.3):
-        """Side view (x–z) snapshot strip over the stride, like thesis Fig 8.1: segments drawn
-        between body origins (and to the tips of end segments); right side dark, left side light.
-        Snapshot i is drawn ``i·spacing_m`` further forward than it is, to keep them apart."""
-        model = model or self._model()
-        plant = model.plant
-        context = plant.CreateDefaultContext()
-        segments = model.data.segments
-        has_child = {s.parent for s in segments.values() if s.parent}
-        fig, ax = new_figure(figsize=(12, 3.5))
-        frames = np.linspace(0, len(self.t_s) - 1, num_frames).round().astype(int)
-        full = np.asarray(self.position_names) == np.asarray(model.position_names)
-        if not full.all():
-            raise InputError("the solution's coordinates do not match the model's position names")
-        for i, k in enumerate(frames):
-            plant.SetPositions(context, self.q[k])
-            X = {name: plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(name)) for name in segments}
-            dx = i * spacing_m
-            for name, seg in segments.items():
-                a = X[name].translation()
-                ends = []
-                if seg.parent:
-                    ends.append(X[seg.parent].translation())
-                if name not in has_child:   # end segment: draw to its tip
-                    ends.append(X[name].rotation().matrix() @ (np.asarray(seg.direction) * seg.length_m) + a)
-                color = "0.65" if name.startswith("l_") else ("C3" if name.startswith("r_") else "k")
-                for b in ends:
-                    ax.plot([a[0] + dx, b[0] + dx], [a[2], b[2]], "-", color=color, lw=1.6,
-                            zorder=1 if name.startswith("l_") else 2)
-            ax.text(X["head"].translation()[0] + dx, X["head"].translation()[2] + 0.3,
-                    f"{self.t_s[k]:.2f} s", ha="center", fontsize=7)
-        ax.axhline(0.0, color="0.4", lw=1.0)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m), snapshots offset for clarity")
-        ax.set_ylabel("z (m)")
-        ax.set_title(self._title("stride snapshots (right side red, left grey)"))
-        fig.tight_layout()
-        return fig
+        return plots.stick_figure(self, model or self._model(), num_frames, spacing_m)
 
-    def _title(self, what: str) -> str:
-        state = "converged" if self.converged else "NOT CONVERGED"
-        return f"{self.summary.get('name', 'running')}: {what}, {self.summary['speed_mps']:g} m/s ({state})"
+    def plot_joint_torques(self, filter_hz: float | None = None):
+        return plots.joint_torques(self, filter_hz)
+
+    def plot_gait_determinants(self):
+        return plots.gait_determinants(self)
+
+    def plot_zmp_path(self, strides: int = 2):
+        return plots.zmp_path(self, self._model(), strides)
 
 
 def check_target(target: Path, force: bool) -> None:
@@ -416,7 +374,9 @@ def _write_trajectory(path: Path, columns: list[str], table: np.ndarray) -> None
 def _write_plots(solution: GaitSolution, directory: Path, only_missing: bool = False) -> list[Path]:
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, make in zip(PLOT_FILES, (solution.plot_knee_torque, solution.plot_grf, solution.plot_stick_figure)):
+    makers = (solution.plot_knee_torque, solution.plot_grf, solution.plot_stick_figure,
+              solution.plot_joint_torques, solution.plot_gait_determinants, solution.plot_zmp_path)
+    for name, make in zip(PLOT_FILES, makers):
         path = directory / name
         if not (only_missing and path.exists()):
             written.append(save_png(make(), path))

@@ -14,26 +14,59 @@ The CLI's ``solve`` command and scripts/notebooks use this one code path::
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 
 from drake_runner.errors import InputError
-from drake_runner.case import GaitCase, load_case
+from drake_runner.gait.path import RunningPath
+from drake_runner.case import GaitCase, case_from_dict, load_case
 from drake_runner.running.formulation import build_running_step
+from drake_runner.running.stride import build_running_stride
 from drake_runner.walking.formulation import build_walking_step
 from drake_runner.solution import GaitSolution
 from drake_runner.solve import SolveOptions, solve
 
 FIT_SAMPLES_PER_CONTROL_POINT = 10
-FORMULATIONS = {"running": build_running_step, "walking": build_walking_step}   # case.motion → step builder
+WARM_START_RATE_HZ = 4000.0   # resampling of a warm-start solution: linear interpolation error ~1e-7 rad
+# (case.motion, settings.formulation) → problem builder
+FORMULATIONS = {("running", "step"): build_running_step, ("running", "stride"): build_running_stride,
+                ("walking", "step"): build_walking_step}
+
+
+def _finely_resampled(solution: GaitSolution) -> GaitSolution:
+    """The solution sampled again from its own spline at ``WARM_START_RATE_HZ`` (its case and
+    control points rebuild it exactly), so a refit by interpolation reproduces its accelerations;
+    as it is when it records no case."""
+    if "case" not in solution.summary:
+        return solution
+    previous = GaitStudy(case_from_dict(solution.summary["case"], "warm-start solution"))
+    return GaitSolution.from_step(previous.step, solution.x, case=previous.case, sample_rate_hz=WARM_START_RATE_HZ)
+
+
+def _path_of(solution: GaitSolution) -> RunningPath:
+    """The running line the solution was solved on (straight unless its case says otherwise)."""
+    settings = solution.summary.get("case", {}).get("settings", {})
+    return RunningPath(settings.get("path_radius_m", math.inf), settings.get("turn", "left"))
+
+
+def _straightened(solution: GaitSolution) -> np.ndarray:
+    """The solution's positions with the pelvis unrolled from its running line (as they are on a
+    straight one)."""
+    path = _path_of(solution)
+    q = np.array(solution.q, dtype=float)
+    ix, iy, iyaw = (solution.position_names.index(n) for n in ("base_x", "base_y", "base_yaw"))
+    q[:, ix], q[:, iy], q[:, iyaw] = path.unroll(q[:, ix], q[:, iy], q[:, iyaw])
+    return q
 
 
 class GaitStudy:
     def __init__(self, case: GaitCase | str | Path):
         self.case = case if isinstance(case, GaitCase) else load_case(case)
         self.model = self.case.build_model()
-        self.step = FORMULATIONS[self.case.motion](self.model, self.case.settings, self.case.point_loads())
+        key = (self.case.motion, getattr(self.case.settings, "formulation", "step"))
+        self.step = FORMULATIONS[key](self.model, self.case.settings, self.case.point_loads())
 
     @property
     def problem(self):
@@ -41,7 +74,7 @@ class GaitStudy:
 
     def _fit_times(self) -> np.ndarray:
         ev = self.problem.evaluator
-        dense = np.linspace(0.0, self.step.timing.step_time_s, FIT_SAMPLES_PER_CONTROL_POINT * ev.num_control_points)
+        dense = np.linspace(0.0, ev.motion.duration_s, FIT_SAMPLES_PER_CONTROL_POINT * ev.num_control_points)
         return np.union1d(ev.grid.times_s, dense)
 
     def _fit(self, times_s: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -68,27 +101,31 @@ class GaitStudy:
 
     def warm_start_from(self, solution: GaitSolution) -> np.ndarray:
         """Control points from a previous solution: its x as is when it solved the same spline
-        (same step time, control points and active set), else its first step's q(t) refitted here,
-        time-scaled to this step time and base_x scaled by the step-length ratio (both steps start
-        with the right heel at x = 0)."""
+        (same step time, control points and active set), else its q(t) refitted here (its first
+        step for a step problem, its stride for a stride problem), time-scaled to this step time,
+        base_x scaled by the step-length ratio (both start with the right heel at x = 0) and, for a
+        stride, unrolled from the solution's running line and rolled onto this one's."""
         ev = self.problem.evaluator
         timing = self.step.timing
         x = solution.x
         same = (len(x) == ev.num_variables
                 and solution.summary.get("num_control_points") == ev.num_control_points
                 and solution.summary.get("active_coordinates") == [self.model.position_names[i] for i in ev.active]
-                and abs(solution.step_time_s - timing.step_time_s) <= 1e-12 * timing.step_time_s)
+                and abs(solution.step_time_s - timing.step_time_s) <= 1e-12 * timing.step_time_s
+                and _path_of(solution) == getattr(self.step, "path", RunningPath()))
         if same:
             return x.copy()
         if list(solution.position_names) != list(self.model.position_names):
             raise InputError("warm start: the solution's coordinates differ from this model's")
-        k = solution.step_samples()
-        t_prev, q_prev = solution.t_s[k], solution.q[k]
+        stride = getattr(self.step, "covers_stride", False)
+        solution = _finely_resampled(solution)
+        k = slice(None) if stride else solution.step_samples()
+        t_prev, q_prev = solution.t_s[k], _straightened(solution)[k]
         times = self._fit_times()
         s = times * (solution.step_time_s / timing.step_time_s)
         q = np.column_stack([np.interp(s, t_prev, q_prev[:, j]) for j in range(q_prev.shape[1])])
         q[:, 0] *= timing.step_length_m / float(solution.summary["step_length_m"])
-        return self._fit(times, q)
+        return self._fit(times, self.step.onto_path(q) if stride else q)
 
     def solve(self, x0: np.ndarray | GaitSolution | None = None, progress: bool = True) -> GaitSolution:
         """Solve from ``x0``: None → cold start (template); a ``GaitSolution`` → warm start;

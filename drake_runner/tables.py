@@ -25,6 +25,8 @@ def case_row(label: str, summary: dict[str, Any]) -> dict[str, Any]:
     row.update({f"objective_{term}": value for term, value in summary["objective_terms"].items()})
     row["peak_knee_torque_Nm"] = summary["peak_knee_torque_Nm"]
     row.update({f"peak_grf_{c}_bw": summary["peak_grf_bw"][c] for c in GRF_COMPONENTS})
+    if "mean_spine_flexion_deg" in summary:
+        row["mean_spine_flexion_deg"] = summary["mean_spine_flexion_deg"]
     row["converged"] = bool(summary["converged"])
     row["wall_time_s"] = summary["wall_time_s"]
     return row

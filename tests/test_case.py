@@ -24,6 +24,10 @@ point_m = [0.0, 0.0, -0.08]
 weight_N = 18.52
 '''
 WALKING = (CASES / "walking_1.2.toml").read_text()
+RUNNING_FIELDS = ("speed_mps, level, level2, foot_offset_m, step_length_m, formulation, path_radius_m, turn, "
+                  "friction_coefficient, clearance_m, flight_wrench_tolerance_bw, contact_sag_m, torque_weight, "
+                  "impulse_weight, impact_fraction, no_slip, num_control_points, points_per_interval, freeze_set, "
+                  "objective_scale, arm_leg_coupling, yaw_weight")
 
 # (name, text replacing/adding to GOOD, exact message after "<file>: ")
 BAD = [
@@ -31,9 +35,7 @@ BAD = [
      "unknown key 'speed': allowed keys in the top level are motion, name, description, settings, subject, "
      "model, loads, solver"),
     ("unknown settings key", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nsped_mps = 3.0"),
-     "unknown key 'settings.sped_mps': allowed keys in [settings] are speed_mps, level, level2, foot_offset_m, "
-     "friction_coefficient, clearance_m, flight_wrench_tolerance_bw, contact_sag_m, torque_weight, impulse_weight, impact_fraction, no_slip, "
-     "num_control_points, points_per_interval, freeze_set, objective_scale"),
+     "unknown key 'settings.sped_mps': allowed keys in [settings] are " + RUNNING_FIELDS),
     ("missing speed", GOOD.replace("speed_mps = 3.0", "level = 0.001"),
      "missing key 'settings.speed_mps': required in [settings]"),
     ("speed zero", GOOD.replace("speed_mps = 3.0", "speed_mps = 0.0"),
@@ -85,11 +87,15 @@ BAD = [
      "solver.stages = ['optimal', 'fast']: allowed: a list of distinct 'feasible', 'optimal' (in solve order)"),
     ("motion", GOOD.replace('"running"', '"hopping"', 1),
      "motion = 'hopping': allowed values are 'running', 'walking'"),
-    ("walking field in a running case", GOOD.replace("[settings]", "[settings]\nstep_length_m = 0.6", 1),
-     "unknown key 'settings.step_length_m': allowed keys in [settings] are speed_mps, level, level2, "
-     "foot_offset_m, friction_coefficient, clearance_m, flight_wrench_tolerance_bw, contact_sag_m, "
-     "torque_weight, impulse_weight, impact_fraction, no_slip, num_control_points, points_per_interval, "
-     "freeze_set, objective_scale"),
+    ("walking field in a running case", GOOD.replace("[settings]", "[settings]\ndouble_support_fraction = 0.2", 1),
+     "unknown key 'settings.double_support_fraction': allowed keys in [settings] are " + RUNNING_FIELDS),
+    ("curved step", GOOD.replace("[settings]", "[settings]\npath_radius_m = 5.0", 1),
+     'settings.path_radius_m = 5.0: a curved path needs formulation = "stride" (the step\'s mirror symmetry '
+     "holds only on a straight line)"),
+    ("tight circle", GOOD.replace("[settings]", '[settings]\nformulation = "stride"\npath_radius_m = 0.1', 1),
+     "settings.path_radius_m = 0.1: allowed 0.5 ≤ path_radius_m m"),
+    ("turn", GOOD.replace("[settings]", '[settings]\nturn = "up"', 1),
+     "settings.turn = 'up': allowed values are 'left', 'right'"),
     ("walking speed", WALKING.replace("speed_mps = 1.2", "speed_mps = 4.0"),
      "settings.speed_mps = 4.0: allowed 0 < speed_mps ≤ 3 m/s"),
     ("walking control points", WALKING.replace("num_control_points = 6", "num_control_points = 5"),
@@ -135,8 +141,10 @@ def test_good_case_defaults_and_units(tmp_path):
 
 
 def test_shipped_cases():
-    cases = {p.stem: load_case(p) for p in sorted(CASES.glob("running_*.toml"))}
-    assert set(cases) == {"running_3.0", "running_3.5", "running_4.0", "running_backpack_500N", "running_armor"}
+    chapter_8 = ("running_3.0", "running_3.5", "running_4.0", "running_backpack_500N", "running_armor")
+    cases = {name: load_case(CASES / f"{name}.toml") for name in chapter_8}
+    for path in CASES.glob("*.toml"):     # every shipped case loads
+        load_case(path)
     for name, speed in (("running_3.0", 3.0), ("running_3.5", 3.5), ("running_4.0", 4.0)):
         assert cases[name].settings.speed_mps == speed
         assert sorted((l.segment, l.force_N) for l in cases[name].loads) == [

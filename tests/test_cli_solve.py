@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 import drake_runner.solution as solution_module
+from drake_runner.solution import PLOT_FILES
 from drake_runner.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,7 +42,7 @@ def test_solve_writes_unconverged_results_and_exits_1(tmp_path, case, capsys):
     assert "constraint group(s) violated" in captured.out and "NOT CONVERGED" in captured.err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["converged"] is False and summary["violations"]
-    assert (out / "trajectory.csv").is_file() and len(list((out / "plots").glob("*.png"))) == 3
+    assert (out / "trajectory.csv").is_file() and len(list((out / "plots").glob("*.png"))) == len(PLOT_FILES)
 
 
 def test_refuses_overwrite_without_force(tmp_path, case, capsys):

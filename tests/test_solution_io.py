@@ -101,9 +101,18 @@ def test_save_refuses_existing_unless_forced(tmp_path, solution):
 
 
 def test_plots_return_figures(solution):
-    for make in (solution.plot_knee_torque, solution.plot_grf, solution.plot_stick_figure):
+    for make in (solution.plot_knee_torque, solution.plot_grf, solution.plot_stick_figure,
+                 solution.plot_joint_torques, solution.plot_gait_determinants, solution.plot_zmp_path):
         fig = make()
         assert fig.axes and fig.axes[0].lines
+
+
+def test_filtered_torques_are_smoother_and_keep_the_mean(solution):
+    """The 8 Hz option (walking paper Fig 16) removes jumps but not the cycle's mean torque."""
+    raw = solution.plot_joint_torques().axes[1].lines[0].get_ydata()
+    smooth = solution.plot_joint_torques(filter_hz=8.0).axes[1].lines[0].get_ydata()
+    assert np.max(np.abs(np.diff(smooth))) < np.max(np.abs(np.diff(raw)))
+    assert np.mean(smooth[:-1]) == pytest.approx(np.mean(raw[:-1]), abs=1e-6 * np.max(np.abs(raw)) + 1e-9)
 
 
 def test_warm_start_from_loaded_solution(tmp_path, study, solution):

@@ -1,5 +1,8 @@
-"""``drake-runner solve CASE.toml [--out DIR] [--force]``: predict a running stride, write its results.
+"""``drake-runner solve CASE.toml [--out DIR] [--force] [--warm-from DIR]``: predict a running stride,
+write its results.
 
+Cold start by default (kinematic template, kinematic warm-up, the case's solver); ``--warm-from``
+starts from a previous results directory instead (``GaitStudy.solve(x0=...)``: SNOPT from its motion).
 The solver prints its progress (stage, evaluations, objective, worst violation, elapsed) to stderr.
 The results directory (default ``results/<case name>``) is checked *before* solving (an existing one
 is refused without ``--force``) and written atomically after it (``GaitSolution.save``); Ctrl-C
@@ -25,22 +28,25 @@ def add_parser(subparsers) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing results directory")
     p.add_argument("--no-plots", action="store_true", help="skip writing plots/*.png")
     p.add_argument("--quiet", action="store_true", help="no solver progress on stderr")
+    p.add_argument("--warm-from", metavar="DIR", default=None,
+                   help="a results directory to warm-start from (SNOPT from its motion; default: cold start)")
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
     from drake_runner.case import load_case
     from drake_runner.study import GaitStudy
-    from drake_runner.solution import check_target
+    from drake_runner.solution import GaitSolution, check_target
 
     case = load_case(args.case)
     out = Path(args.out) if args.out else Path("results") / case.name
     check_target(out, args.force)
+    warm = GaitSolution.load(args.warm_from) if getattr(args, "warm_from", None) else None
     s = case.settings
     print(f"solving {case.name}: {s.speed_mps:g} m/s, {len(case.loads)} external load(s), "
           f"{s.num_control_points} control points per DOF, solver {case.solver.solver} "
           f"(stages: {', '.join(case.solver.stages) or 'none'})", file=sys.stderr, flush=True)
-    solution = GaitStudy(case).solve(progress=not args.quiet)
+    solution = GaitStudy(case).solve(x0=warm, progress=not args.quiet)
     solution.save(out, force=args.force, plots=not args.no_plots)
     summary = solution.summary
     print(f"{out}: speed {summary['speed_mps']:g} m/s, step {summary['step_length_m']:.3f} m in "

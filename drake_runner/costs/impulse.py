@@ -9,30 +9,31 @@ from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 
 class StrikeImpulse:
-    """f_I = |R(t_strike)·Δt|², units of (N·s)²."""
+    """f_I = Σ_strikes |R(t_strike)·Δt|², units of (N·s)²."""
 
     name = "impulse_squared"
 
-    def __init__(self, strike_sample: int, impact_duration_s: float, weight: float = 1.0):
-        self.k = strike_sample
+    def __init__(self, strike_samples: list[int], impact_duration_s: float, weight: float = 1.0):
+        self.samples = [int(k) for k in strike_samples]
         self.dt = impact_duration_s
         self.weight = weight
 
-    def impulse(self, evaluator: GridEvaluator, x) -> np.ndarray:
-        """I = R·Δt at the strike sample, world frame, N·s."""
-        idx = evaluator.sample_variables(self.k)
-        y, _ = evaluator.sample(self.k, np.asarray(x, float)[idx], False)
+    def impulse(self, evaluator: GridEvaluator, x, k: int | None = None) -> np.ndarray:
+        """I = R·Δt at strike sample ``k`` (default: the first), world frame, N·s."""
+        k = self.samples[0] if k is None else k
+        idx = evaluator.sample_variables(k)
+        y, _ = evaluator.sample(k, np.asarray(x, float)[idx], False)
         return y[evaluator.dynamics.layout.slices["grf_force_W"]] * self.dt
 
     def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
         x = np.asarray(x, dtype=float)
-        idx = evaluator.sample_variables(self.k)
-        y, dy = evaluator.sample(self.k, x[idx], with_gradient)
         F = evaluator.dynamics.layout.slices["grf_force_W"]
-        impulse = y[F] * self.dt
-        f = self.weight * float(impulse @ impulse)
-        if not with_gradient:
-            return f, None
-        g = np.zeros(len(x))
-        g[idx] = self.weight * 2.0 * self.dt * impulse @ dy[F]
+        f, g = 0.0, np.zeros(len(x)) if with_gradient else None
+        for k in self.samples:
+            idx = evaluator.sample_variables(k)
+            y, dy = evaluator.sample(k, x[idx], with_gradient)
+            impulse = y[F] * self.dt
+            f += self.weight * float(impulse @ impulse)
+            if with_gradient:
+                g[idx] += self.weight * 2.0 * self.dt * impulse @ dy[F]
         return f, g

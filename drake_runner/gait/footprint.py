@@ -42,14 +42,18 @@ class Footprint:
     p_W: dict[str, np.ndarray]
 
     @staticmethod
-    def from_standing(model: HumanModel, side: str, heel_center_W: np.ndarray) -> "Footprint":
-        """The foot's points in the standing pose, moved so its heel centre is at ``heel_center_W``
-        (x, y)."""
+    def from_standing(model: HumanModel, side: str, heel_center_W: np.ndarray, yaw_rad: float = 0.0) -> "Footprint":
+        """The foot's points in the standing pose, turned by ``yaw_rad`` about the vertical through
+        its heel centre (0: pointing along +x) and moved so the heel centre is at
+        ``heel_center_W`` (x, y)."""
         context = model.plant.CreateDefaultContext()
         model.plant.SetPositions(context, model.standing_positions())
         p = {f"{part}_{s}": model.p_WC(context, f"{side}_{part}_{s}") for part in PARTS for s in SIDES}
-        offset = np.r_[np.asarray(heel_center_W, float) - p["heel_center"][:2], 0.0]
-        return Footprint(side, {name: v + offset for name, v in p.items()})
+        c, s_ = np.cos(yaw_rad), np.sin(yaw_rad)
+        R = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+        heel = p["heel_center"]
+        target = np.r_[np.asarray(heel_center_W, float), heel[2]]
+        return Footprint(side, {name: target + R @ (v - heel) for name, v in p.items()})
 
     def region(self, phase: str) -> np.ndarray:
         """Support polygon (n, 2), counter-clockwise, for ``phase``: "strike" (rear half of the

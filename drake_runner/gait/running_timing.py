@@ -49,14 +49,18 @@ def flight_time_s(step_frequency_per_min: float, level2: float = 0.0001) -> floa
 
 
 def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
-                   level2: float = 0.0001) -> RunningTiming:
+                   level2: float = 0.0001, step_length_override_m: float | None = None) -> RunningTiming:
+    """Step length from Eq 7.1 (or ``step_length_override_m``, e.g. a measured one: thesis ch. 9's
+    slow jog, 0.889 m at 2.35 m/s), step time sl/v, flight time from the step frequency (Eq 7.3)."""
     if not speed_mps > 0:
         raise InputError(f"speed_mps = {speed_mps}: must be > 0 m/s")
     if not -0.001 <= level <= 0.001:
         raise InputError(f"level = {level}: allowed range is -0.001 (poor) to 0.001 (skilled)")
     if not -0.0001 <= level2 <= 0.0001:
         raise InputError(f"level2 = {level2}: allowed range is -0.0001 (poor) to 0.0001 (skilled)")
-    sl = step_length_m(speed_mps, body_height_m, level)
+    sl = step_length_m(speed_mps, body_height_m, level) if step_length_override_m is None else step_length_override_m
+    if not sl > 0:
+        raise InputError(f"step_length_m = {sl}: must be > 0 m")
     t_step = sl / speed_mps
     t_flight = flight_time_s(60.0 / t_step, level2)
     if not 0.0 < t_flight < t_step:

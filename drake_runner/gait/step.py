@@ -37,6 +37,7 @@ class GaitStep:
     loads: list[PointLoad]
     support_bodies: list[Support]
     motion: ClassVar[str] = "gait"
+    covers_stride: ClassVar[bool] = False     # True: the problem spans a whole stride, not one step
     kinematic_groups: ClassVar[tuple[str, ...]] = (CONTACT_GROUP, CLEARANCE_GROUP)
 
     def support_at(self, t_s: float) -> Support:

@@ -114,8 +114,10 @@ class HumanModel:
 
     def q_neutral(self, freeze_set: str | None = None) -> np.ndarray:
         """Standing pose with each DOF frozen by ``freeze_set`` at the midpoint of its limit range (e.g.
-        elbows at -90.5 deg for running); other body DOFs 0 clipped into their limits.  ``freeze_set``
-        defaults to the model's limit set name when such a freeze set exists, else "running"."""
+        elbows at -90.5 deg for running), averaged with its mirror partner's so the frozen pose is its
+        own mirror image (a mirror-symmetric step needs that: Table AI's spine tilt range is not
+        centred on 0); other body DOFs 0 clipped into their limits.  ``freeze_set`` defaults to the
+        model's limit set name when such a freeze set exists, else "running"."""
         if freeze_set is None:
             freeze_set = self.limit_set if self.limit_set in self.data.freeze_sets else "running"
         q = self.standing_positions()
@@ -123,6 +125,7 @@ class HumanModel:
         q[body] = np.clip(q[body], self.q_lower[body], self.q_upper[body])
         frozen = self.frozen_indices(freeze_set)
         q[frozen] = 0.5 * (self.q_lower[frozen] + self.q_upper[frozen])
+        q[frozen] = np.clip(0.5 * (q + self.mirror(q))[frozen], self.q_lower[frozen], self.q_upper[frozen])
         return q
 
     def mirror(self, q: np.ndarray) -> np.ndarray:

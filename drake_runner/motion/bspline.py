@@ -105,4 +105,6 @@ def phase_knots(boundaries_s: list[float], num_control_points: int, what: str = 
     knots = []
     for a, b, n in zip(boundaries_s[:-1], boundaries_s[1:], spans):
         knots += list(np.linspace(a, b, n + 1)[1:])
-    return knots[:-1]
+    # rounded as ``TimeGrid`` rounds its breakpoints, so a sample at a knot is exactly on it (at a
+    # multiple knot the spline's right-hand side is then the one evaluated)
+    return [float(t) for t in np.round(knots[:-1], 12)]

@@ -27,12 +27,23 @@ class TimeGrid:
         times = [b[0]]
         for t0, t1 in zip(b[:-1], b[1:]):
             times.extend(np.linspace(t0, t1, points_per_interval + 2)[1:])
-        times = np.asarray(times)
+        return TimeGrid.from_times(times)
+
+    @staticmethod
+    def from_times(times_s) -> "TimeGrid":
+        """The grid of exactly these (increasing) sample times, with trapezoid weights."""
+        times = np.asarray(times_s, dtype=float)
+        if np.any(np.diff(times) <= 0):
+            raise InputError("grid times must be strictly increasing")
         dt = np.diff(times)
         weights = np.zeros_like(times)
         weights[:-1] += dt / 2
         weights[1:] += dt / 2
         return TimeGrid(times, weights)
+
+    def with_times(self, extra_times_s) -> "TimeGrid":
+        """This grid with further sample times inserted (e.g. just before a strike)."""
+        return TimeGrid.from_times(np.sort(np.r_[self.times_s, np.asarray(extra_times_s, float)]))
 
     @property
     def num_samples(self) -> int:

@@ -14,26 +14,37 @@ toe-off, with its ZMP inside the sub-phase's region (rear half of the foot / who
 toe), vertical force ≥ 0 and inside a friction cone. From toe-off (t_s, where the force has died)
 to the next strike the ground wrench is zero. The end state is the mirror image of the start state
 (positions and velocities), shifted forward one step length.
+
+Upper-body motion (thesis ch. 10, with the "upper_body" freeze and limit sets): with
+``arm_leg_coupling`` each arm swings with the opposite leg in the sagittal plane (Eq 10.3: left
+shoulder→elbow against right hip→knee, right shoulder→elbow against left hip→knee, at every
+sample); with ``yaw_weight`` > 0 the squared ground-reaction moment about the vertical through the
+ZMP is integrated over the support samples (Eq 10.2d, ``YawMomentGoal``, normalised by body
+weight × stature).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from drake_runner.constraints.balance import FrictionCone, zero_wrench_in_flight, zmp_in_polygon
+from drake_runner.constraints.coupling import ArmLegCoupling, coupling_points
 from drake_runner.constraints.limits import torque_limits
 from drake_runner.constraints.selection import Row, selection_constraint
 from drake_runner.constraints.symmetry import mirror_symmetry
 from drake_runner.costs.effort import TorqueEffort
 from drake_runner.costs.impulse import StrikeImpulse
+from drake_runner.costs.yaw_moment import YawMomentGoal
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 from drake_runner.dynamics.loads import PointLoad
+from drake_runner.errors import InputError
 from drake_runner.dynamics.whole_body import TrackedPoint, WholeBodyDynamics
 from drake_runner.gait.running_timing import RunningTiming, running_timing
-from drake_runner.gait.contact import FOOT_POINTS, band_rows, held_rows, unheld_clear_rows
+from drake_runner.gait.contact import FOOT_POINTS
 from drake_runner.gait.footprint import Footprint
 from drake_runner.gait.step import CLEARANCE_GROUP, CONTACT_GROUP, GaitStep, step_variable_bounds
 from drake_runner.gait.template import gait_template, running_leg_pattern_deg
@@ -41,6 +52,7 @@ from drake_runner.model.human import HumanModel
 from drake_runner.motion.bspline import BsplineMotion, phase_knots
 from drake_runner.motion.grid import TimeGrid
 from drake_runner.problem import PredictionProblem
+from drake_runner.running.schedule import StepSchedule, support_body_at
 
 
 
@@ -52,6 +64,10 @@ class RunningSettings:
     level: float = 0.001
     level2: float = 0.0001
     foot_offset_m: float = 0.01          # D_f: each foot's centre line from the running line
+    step_length_m: float | None = None   # None: Eq 7.1 from the speed; given: the flight time follows from it
+    formulation: str = "step"            # "step": symmetric step (thesis 7.6); "stride": right + left step, periodic
+    path_radius_m: float = math.inf      # running line's radius (stride only; inf: straight)
+    turn: str = "left"                   # "left" (counter-clockwise) or "right" around the marker
     friction_coefficient: float = 0.8
     clearance_m: float = 1e-3            # ε of thesis Eq 7.24
     flight_wrench_tolerance_bw: float = 0.05  # |ground wrench| in flight between knots, body weights
@@ -64,6 +80,8 @@ class RunningSettings:
     points_per_interval: int = 2
     freeze_set: str = "running"
     objective_scale: float = 1e-4
+    arm_leg_coupling: bool = False       # thesis Eq 10.3: each arm swings with the opposite leg
+    yaw_weight: float = 0.0              # w_Y of Eq 10.2d on ∫(M_z/(W·L))² dt over support (0: no yaw goal)
 
 
 @dataclass
@@ -92,79 +110,102 @@ class RunningStep(GaitStep):
                              base_z_m=standing_z - 0.04 + 0.02 * np.cos(phase + np.pi))
 
 
-def support_body_at(timing: RunningTiming, t_s: float, tol: float = 1e-9) -> str | None:
-    """The body that carries the ground reaction at time t of the step: the right rear foot up to
-    the end of mid-support, the right fore foot in toe-off, none from toe-off on (flight)."""
-    _, t2, toe_off, _ = timing.phase_boundaries_s()
-    if t_s < t2 - tol:
-        return "r_rearfoot"
-    return "r_forefoot" if t_s < toe_off - tol else None
+def running_dynamics(model: HumanModel, loads: list[PointLoad],
+                     settings: RunningSettings | None = None) -> WholeBodyDynamics:
+    """Whole-body dynamics tracking every foot contact point of both feet, and with
+    ``settings.arm_leg_coupling`` the shoulders, elbows, hips and knees of Eq 10.3."""
+    points = [TrackedPoint(f"{s}_{p}", model.contact_points[f"{s}_{p}"].body_name,
+                           model.contact_points[f"{s}_{p}"].p_BC) for s in "rl" for p in FOOT_POINTS]
+    if settings is not None and settings.arm_leg_coupling:
+        points += coupling_points("l") + coupling_points("r")
+    return WholeBodyDynamics(model.plant, list(loads), points)
+
+
+def rear_heel_row(model: HumanModel, layout, timing: RunningTiming, swing_side: str, strike_x_m: float) -> Row:
+    """Initial posture (Eq 7.29): at a strike on a straight path the rear heel has not passed
+    sl/2 − L_shank behind the striking heel's x."""
+    shank = model.segment_lengths()[f"{swing_side}_shank"]
+    limit = strike_x_m - timing.step_length_m / 2 - shank
+    return Row(layout.point_rows("p_WQ", f"{swing_side}_heel_center").start, -np.inf, limit,
+               "rear heel position (Eq 7.29)")
+
+
+def running_constraints(model: HumanModel, layout, schedule: StepSchedule, settings: RunningSettings,
+                        weight_N: float, num_samples: int) -> list:
+    """The path-constraint families of a running problem from its contact schedule."""
+    return [
+        selection_constraint(CONTACT_GROUP, layout.size, schedule.contact_rows),
+        selection_constraint(CLEARANCE_GROUP, layout.size, schedule.clearance_rows),
+        zmp_in_polygon(layout, schedule.polygons, weight_N),
+        FrictionCone(layout, schedule.support_samples, settings.friction_coefficient, weight_N),
+        zero_wrench_in_flight(layout, schedule.flight_tolerance_bw, weight_N, model.stature_m),
+        torque_limits(layout, model, range(num_samples)),
+    ] + arm_leg_coupling_constraints(layout, model, settings, range(num_samples))
+
+
+def arm_leg_coupling_constraints(layout, model: HumanModel, settings: RunningSettings, samples) -> list:
+    """Thesis Eq 10.3 for both arm–leg pairs at ``samples`` (none unless ``settings.arm_leg_coupling``;
+    the dynamics must track the points: ``running_dynamics(..., settings)``):
+    (r₁·e_x)(r₂·e_x)/L² ≥ 0, r₁ shoulder→elbow, r₂ the opposite hip→knee, L² = upper arm × thigh."""
+    if not settings.arm_leg_coupling:
+        return []
+    lengths = model.segment_lengths()
+    scale = lengths["r_upper_arm"] * lengths["r_thigh"]
+    return [ArmLegCoupling(layout, samples, f"{arm}_shoulder", f"{arm}_elbow", f"{leg}_hip", f"{leg}_knee",
+                           length_scale_m2=scale) for arm, leg in (("l", "r"), ("r", "l"))]
+
+
+def yaw_moment_goals(evaluator: GridEvaluator, model: HumanModel, settings: RunningSettings, support_samples,
+                     weight_N: float) -> list:
+    """Eq 10.2d over ``support_samples`` (none unless ``settings.yaw_weight`` > 0): include each
+    toe-off sample, where the wrench has died (M_z → 0), so the trapezoid spans the whole support."""
+    if settings.yaw_weight <= 0:
+        return []
+    return [YawMomentGoal(evaluator, sorted(set(map(int, support_samples))), weight_N, model.stature_m,
+                          settings.yaw_weight)]
+
+
+def running_goals(model: HumanModel, settings: RunningSettings, timing: RunningTiming, strike_samples) -> list:
+    """Torque² over all joints (thesis Eq 7.17a) and the strike impulse² (Eq 7.17c) at each strike."""
+    tau_scale = np.r_[np.zeros(6), np.ones(model.num_positions - 6)]
+    return [TorqueEffort(tau_scale, settings.torque_weight),
+            StrikeImpulse(strike_samples, settings.impact_fraction * timing.support_time_s, settings.impulse_weight)]
+
+
+def supported_weight_N(model: HumanModel, loads: list[PointLoad]) -> float:
+    """Body weight plus the loads' weight (N): the scale of ground-reaction rows."""
+    return model.total_mass_kg * 9.81 + sum(-l.f_W_N[2] for l in loads)
 
 
 def build_running_step(model: HumanModel, settings: RunningSettings,
                        loads: list[PointLoad] = ()) -> RunningStep:
-    timing = running_timing(settings.speed_mps, model.stature_m, settings.level, settings.level2)
+    if settings.formulation != "step" or math.isfinite(settings.path_radius_m):
+        raise InputError("build_running_step is the straight symmetric step: use build_running_stride for "
+                         f"formulation = {settings.formulation!r}, path_radius_m = {settings.path_radius_m}")
+    timing = running_timing(settings.speed_mps, model.stature_m, settings.level, settings.level2,
+                            settings.step_length_m)
     t1, t2, t_s, T = timing.phase_boundaries_s()
     knots = phase_knots([0.0, t1, t2, t_s, T], settings.num_control_points, "the running step")
     motion = BsplineMotion(settings.num_control_points, T, interior_knots_s=knots)
     grid = TimeGrid.from_breakpoints(list(motion.knots_s) + [t1, t2], settings.points_per_interval)
-    times = grid.times_s
-    tol = 1e-9
-
-    support_bodies = [support_body_at(timing, t) for t in times]
-    points = [TrackedPoint(f"{s}_{p}", model.contact_points[f"{s}_{p}"].body_name,
-                           model.contact_points[f"{s}_{p}"].p_BC) for s in "rl" for p in FOOT_POINTS]
-    dynamics = WholeBodyDynamics(model.plant, list(loads), points)
-    active = model.active_indices(settings.freeze_set)
-    q_fixed = model.q_neutral(settings.freeze_set)
-    evaluator = GridEvaluator(dynamics, motion, grid, active, q_fixed, support_bodies)
+    dynamics = running_dynamics(model, loads, settings)
     layout = dynamics.layout
-    weight_N = model.total_mass_kg * 9.81 + sum(-l.f_W_N[2] for l in loads)
 
     # Footprints: right foot strikes at x = 0 (heel centre), on its line y = −D_f.
     footprint = Footprint.from_standing(model, "r", heel_center_W=np.array([0.0, -settings.foot_offset_m]))
-
     knot_samples = {grid.index_of(t) for t in motion.knots_s}   # equalities there (gait.contact)
-    contact_rows: dict[int, list[Row]] = {}
-    clearance_rows: dict[int, list[Row]] = {}
-    for k, t in enumerate(times):
-        if t <= t_s + tol:  # right foot in support (at t₂ the flat foot already implies the hinge)
-            mode = ("flat_with_toes" if t >= t1 - tol else "flat") if t <= t2 + tol else "ball_hinge"
-            if k in knot_samples:
-                contact_rows[k] = held_rows(layout, footprint, mode, settings.no_slip == "all" or k == 0)
-                clearance_rows[k] = []
-            else:
-                clearance_rows[k] = band_rows(layout, footprint, mode, settings.contact_sag_m, horizontal=False)
-            clearance_rows[k] += unheld_clear_rows(layout, "r", mode, settings.clearance_m)
-        else:  # right foot swinging
-            clearance_rows[k] = unheld_clear_rows(layout, "r", None, settings.clearance_m)
-        if t < T - tol:  # left foot swings until it strikes at T (its strike state is the mirror of t = 0)
-            clearance_rows[k] += unheld_clear_rows(layout, "l", None, settings.clearance_m)
-    # Initial posture (Eq 7.29): the rear (left) heel has not passed sl/2 − L_shank beyond its last print.
-    shank = model.segment_lengths()["r_shank"]
-    heel_x0 = -timing.step_length_m + timing.step_length_m / 2 - shank
-    clearance_rows[0].append(Row(layout.point_rows("p_WQ", "l_heel_center").start, -np.inf, heel_x0,
-                                 "rear heel position (Eq 7.29)"))
+    schedule = StepSchedule()
+    schedule.add_step(layout, timing, grid.times_s, knot_samples, 0.0, footprint, settings, strike_sample=0,
+                      include_end=True)
+    schedule.clearance_rows[0].append(rear_heel_row(model, layout, timing, "l", 0.0))
+    support_bodies = [schedule.support_bodies[k] for k in range(grid.num_samples)]
 
-    support = grid.indices_in(0.0, t_s, include_end=False)
-    regions = {"strike": footprint.region("strike"), "mid": footprint.region("mid"),
-               "toe_off": footprint.region("toe_off")}
-    polygons = {int(k): regions["strike" if times[k] < t1 - tol else "mid" if times[k] < t2 - tol else "toe_off"]
-                for k in support}
-    flight = {int(k): 0.0 if k in knot_samples else settings.flight_wrench_tolerance_bw
-              for k in grid.indices_in(t_s, T)}
-
-    tau_scale = np.r_[np.zeros(6), np.ones(model.num_positions - 6)]
-    constraints = [
-        selection_constraint(CONTACT_GROUP, layout.size, contact_rows),
-        selection_constraint(CLEARANCE_GROUP, layout.size, clearance_rows),
-        zmp_in_polygon(layout, polygons, weight_N),
-        FrictionCone(layout, support, settings.friction_coefficient, weight_N),
-        zero_wrench_in_flight(layout, flight, weight_N, model.stature_m),
-        torque_limits(layout, model, range(grid.num_samples)),
-    ]
-    goals = [TorqueEffort(tau_scale, settings.torque_weight),
-             StrikeImpulse(0, settings.impact_fraction * timing.support_time_s, settings.impulse_weight)]
+    active = model.active_indices(settings.freeze_set)
+    evaluator = GridEvaluator(dynamics, motion, grid, active, model.q_neutral(settings.freeze_set), support_bodies)
+    constraints = running_constraints(model, layout, schedule, settings, supported_weight_N(model, loads),
+                                      grid.num_samples)
+    goals = running_goals(model, settings, timing, [0])
+    goals += yaw_moment_goals(evaluator, model, settings, grid.indices_in(0.0, t_s), supported_weight_N(model, loads))
 
     shift = np.zeros(model.num_positions)
     shift[0] = timing.step_length_m

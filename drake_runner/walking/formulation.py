@@ -77,7 +77,7 @@ class WalkingSettings:
     arm_leg_coupling: bool = True        # Eq 31
     periodic_accelerations: bool = False  # q̈(T) = mirror(q̈(0)) too: GRF and ZMP continuous across heel strike (the paper has not)
     num_control_points: int = 6          # per DOF (the paper's choice); ≥ 6: one cubic span per phase
-    points_per_interval: int = 3
+    points_per_interval: int = 6
     freeze_set: str = "walking"
     objective_scale: float = 1.0
 
