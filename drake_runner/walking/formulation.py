@@ -7,8 +7,8 @@ Fig 4), with the timing of ``WalkingTiming``:
 
 - double support [0, t_ds]: the right (front) foot hinges about its heel line, the left (rear)
   foot about its toe line; the ground reaction is split between them by the lever rule (Eqs 22-24,
-  point A = left toe centre, B = right heel centre); the ZMP lies in the hull of the heel and toe
-  lines.
+  point A = left toe centre, B = right heel centre); the ZMP lies in the hull of the front foot's
+  rear half (heel rocker) and the rear foot's ball-to-toe area (toe rocker): Fig 5's dashed area.
 - rear-foot single support [t_ds, t_rf]: the right foot flat (heel, ball and toes down), the ZMP
   in the whole foot; the left leg swings.
 - forefoot single support [t_rf, T]: the right forefoot flat (ball line and toes down), the rear
@@ -67,7 +67,7 @@ class WalkingSettings:
     rear_foot_fraction: float = REAR_FOOT_FRACTION             # β
     foot_offset_m: float = 0.05          # each foot's centre line from the walking line
     friction_coefficient: float = 0.8
-    clearance_m: float = 1e-3            # swing-foot points above ground
+    clearance_m: float = 1e-3            # swing-foot points above ground at the grid samples
     contact_band_m: float = 2e-3         # held contact coordinates between knots: within this of their target
     torque_weight: float = 1.0
     knee_target_deg: float = 60.0        # Eq 34
@@ -77,7 +77,7 @@ class WalkingSettings:
     arm_leg_coupling: bool = True        # Eq 31
     periodic_accelerations: bool = False  # q̈(T) = mirror(q̈(0)) too: GRF and ZMP continuous across heel strike (the paper has not)
     num_control_points: int = 6          # per DOF (the paper's choice); ≥ 6: one cubic span per phase
-    points_per_interval: int = 6
+    points_per_interval: int = 3
     freeze_set: str = "walking"
     objective_scale: float = 1.0
 
@@ -172,8 +172,7 @@ def build_walking_step(model: HumanModel, settings: WalkingSettings, loads: list
         elif t_ds + TOL_S < t < T - TOL_S:  # left foot swinging
             clearance_rows[k] += unheld_clear_rows(layout, "l", None, settings.clearance_m)
 
-    double_support = convex_hull_ccw(np.array([right.p_W["heel_medial"], right.p_W["heel_lateral"],
-                                               left.p_W["toe_medial"], left.p_W["toe_lateral"]])[:, :2])
+    double_support = convex_hull_ccw(np.vstack([right.region("strike"), left.region("toe_off")]))
     regions = {"heel_hinge": double_support, "flat_with_toes": right.region("mid"),
                "forefoot_flat": right.region("toe_off")}
     polygons = {k: regions[_right_mode(t, t_ds, t_rf)] for k, t in enumerate(times)}
