@@ -72,7 +72,6 @@ def test_periodicity_is_a_rigid_turn_about_the_marker(model):
     ev = stride.problem.evaluator
     rng = np.random.default_rng(0)
     x = rng.normal(scale=0.1, size=ev.num_variables)
-    P = ev.control_points(x)
     # solve the position/velocity rows for the last two control points of every coordinate
     for c in stride.problem.linear_constraints:
         assert c.group.startswith("periodicity")

@@ -4,6 +4,7 @@ kinematic warm-up problem of the cold start."""
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -25,7 +26,7 @@ CLEARANCE_GROUP = "ground penetration and clearance"
 
 
 @dataclass
-class GaitStep:
+class GaitStep(ABC):
     """A built one-step problem (right foot strike at t = 0, the step's mirror image follows) and
     what is needed to interpret its solution. Subclasses give ``support_at`` and ``template``."""
 
@@ -40,13 +41,13 @@ class GaitStep:
     covers_stride: ClassVar[bool] = False     # True: the problem spans a whole stride, not one step
     kinematic_groups: ClassVar[tuple[str, ...]] = (CONTACT_GROUP, CLEARANCE_GROUP)
 
+    @abstractmethod
     def support_at(self, t_s: float) -> Support:
         """What carries the ground reaction at time t of the step."""
-        raise NotImplementedError
 
+    @abstractmethod
     def template(self, times_s: np.ndarray) -> np.ndarray:
         """The cold start's kinematic template (num_times × 55)."""
-        raise NotImplementedError
 
     def kinematic_problem(self, q_reference: np.ndarray, acceleration_weight_s4: float = 1e-5) -> PredictionProblem:
         """The cold start's warm-up: the same spline, contact and clearance at the knots,
