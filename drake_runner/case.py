@@ -138,6 +138,19 @@ class GaitCase:
         """A copy with some ``settings`` fields changed, re-validated."""
         return case_from_dict(_replace_settings(self.to_dict(), changes), self.source)
 
+    def with_field(self, name: str, value) -> "GaitCase":
+        """A copy with one field changed, re-validated: ``name`` is a ``[settings]`` field
+        (``speed_mps``) or ``SECTION.FIELD`` with SECTION one of ``FIELD_SECTIONS``
+        (``model.torque_scale``, ``subject.body_mass_kg``)."""
+        section, _, key = name.rpartition(".")
+        section = section or "settings"
+        if section not in FIELD_SECTIONS:
+            raise InputError(f"{name}: the section must be one of {', '.join(FIELD_SECTIONS)} "
+                             f"(a bare name is a [settings] field)")
+        data = self.to_dict()
+        data[section] = {**data.get(section, {}), key: value}
+        return case_from_dict(data, self.source)
+
     def to_dict(self) -> dict[str, Any]:
         """The case in the file schema (JSON/TOML-ready)."""
         out: dict[str, Any] = {"motion": self.motion, "name": self.name, "description": self.description,
@@ -155,6 +168,9 @@ class GaitCase:
                          "optimality_tolerance": self.solver.optimality_tolerance,
                          "max_iterations": self.solver.max_iterations, "stages": list(self.solver.stages)}
         return out
+
+
+FIELD_SECTIONS = ("settings", "subject", "model")   # sections whose scalar fields ``with_field`` changes
 
 
 def _replace_settings(data: dict, changes: dict) -> dict:

@@ -21,6 +21,21 @@ from drake_runner.errors import InputError
 from drake_runner.problem import PredictionProblem, format_violation_report
 
 SOLVERS = ("snopt", "ipopt")
+# What the exit codes mean (IPOPT 3.14's SolverReturn, as drake 1.51 reports it; SNOPT 7's INFO).
+IPOPT_STATUS = {0: "success", 1: "iteration limit", 2: "CPU time limit", 3: "wall time limit",
+                4: "stopped at tiny step", 5: "acceptable point", 6: "local infeasibility",
+                7: "user stop", 8: "feasible point found", 9: "diverging iterates",
+                10: "restoration failure", 11: "error in step computation", 12: "invalid number",
+                13: "too few degrees of freedom", 14: "invalid option", 15: "out of memory",
+                16: "internal error", 17: "unassigned"}
+SNOPT_INFO = {1: "optimality conditions satisfied", 2: "feasible point found", 3: "requested accuracy could not be achieved",
+              11: "infeasible linear constraints", 12: "infeasible linear equalities",
+              13: "nonlinear infeasibilities minimized", 14: "infeasibilities minimized",
+              15: "infeasible linear constraints in QP subproblem", 21: "unbounded objective",
+              22: "constraint violation limit reached", 31: "iteration limit reached",
+              32: "major iteration limit reached", 33: "the superbasics limit is too small",
+              41: "current point cannot be improved", 42: "singular basis", 43: "cannot satisfy the general constraints",
+              44: "ill-conditioned null-space basis"}
 
 
 @dataclass(frozen=True)
@@ -155,8 +170,9 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
         wall = time.perf_counter() - t0
         x = np.asarray(out.GetSolution(xvars), dtype=float)
         details = out.get_solver_details()
-        status = (f"SNOPT info {details.info}" if options.solver == "snopt"
-                  else f"IPOPT status {details.status}")
+        status = (f"SNOPT info {details.info} ({SNOPT_INFO.get(details.info, 'see the SNOPT manual')})"
+                  if options.solver == "snopt"
+                  else f"IPOPT status {details.status} ({IPOPT_STATUS.get(details.status, 'unknown')})")
         violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
         report = StageReport(stage, options.solver, bool(out.is_success()), status,
                              _iterations(log_path, options.solver),

@@ -1,8 +1,9 @@
-"""A sweep: one case solved for each value of one ``[settings]`` field, in warm-started chains.
+"""A sweep: one case solved for each value of one of its fields, in warm-started chains.
 
-The values are split into contiguous chains, one per worker. Each chain starts from the seed (a
-solved results directory given as ``warm_from``; without one its first value is a cold start) at the
-end nearest the seed's value and walks away from it; every next value is warm-started from the last
+The values are split into contiguous chains, one per worker (split first at the seed's value when
+it lies inside the range). Each chain starts from the seed (a solved results directory given as
+``warm_from``; without one its first value is a cold start) at the end nearest the seed's value and
+walks away from it; every next value is warm-started from the last
 converged solution of its chain (``GaitStudy.solve(x0=...)``), or from the seed if none converged.
 
 Workers are processes (``concurrent.futures.ProcessPoolExecutor``) or, given ``scheduler``, the
@@ -72,8 +73,8 @@ class SweepCase:
 
 
 def sweep_param(case: GaitCase, name: str, values, source: str | None = None) -> SweepParam:
-    """The swept field ``name`` with ``values``, each validated by the case schema
-    (``case.with_settings``); errors name ``source`` (the --param text) when given."""
+    """The swept field ``name`` (see ``GaitCase.with_field``) with ``values``, each validated by the
+    case schema; errors name ``source`` (the --param text) when given."""
     where = f"--param {source}: " if source else ""
     values = tuple(values)
     if not values:
@@ -82,7 +83,7 @@ def sweep_param(case: GaitCase, name: str, values, source: str | None = None) ->
         raise InputError(f"{where}a value is repeated ({', '.join(map(str, values))})")
     for value in values:
         try:
-            case.with_settings(**{name: value})
+            case.with_field(name, value)
         except InputError as error:
             raise InputError(f"{where}{error}") from None
     return SweepParam(name, values)
@@ -90,11 +91,12 @@ def sweep_param(case: GaitCase, name: str, values, source: str | None = None) ->
 
 def parse_param(spec: str, case: GaitCase) -> SweepParam:
     """``NAME=START:STOP:STEP`` (stop included when on the grid) or ``NAME=V1,V2,...``; NAME a
-    ``[settings]`` field of ``case`` (:func:`sweep_param` validates the values)."""
+    ``[settings]`` field of ``case`` or SECTION.FIELD, e.g. ``model.torque_scale``
+    (:func:`sweep_param` validates the values)."""
     fields = ", ".join(f.name for f in dataclasses.fields(case.settings))
     name, sep, text = spec.partition("=")
     syntax = (f"--param {spec}: expected NAME=START:STOP:STEP or NAME=V1,V2,... with NAME a [settings] "
-              f"field ({fields})")
+              f"field ({fields}) or a [subject] or [model] field as subject.NAME, model.NAME")
     if not sep or not name.strip() or not text.strip():
         raise InputError(syntax)
     if ":" in text:
@@ -130,26 +132,41 @@ def _range(spec: str, start, stop, step) -> tuple:
 
 
 def plan(case: GaitCase, param: SweepParam, out_dir: Path) -> list[SweepCase]:
-    """The sweep's cases, each with its own name and results directory ``<field>_<value>``."""
-    return [SweepCase(value, dataclasses.replace(case.with_settings(**{param.name: value}),
+    """The sweep's cases, each with its own name and results directory ``<field>_<value>``
+    (the field without its section)."""
+    field_name = param.name.rpartition(".")[2]
+    return [SweepCase(value, dataclasses.replace(case.with_field(param.name, value),
                                                  name=f"{case.name} {param.name}={value}"),
-                      out_dir / f"{param.name}_{value}")
+                      out_dir / f"{field_name}_{value}")
             for value in param.values]
 
 
 def chains(cases: list[SweepCase], workers: int, seed_value=None) -> list[list[SweepCase]]:
     """Contiguous chains of near-equal length, one per worker (at most one per case), each ordered
-    to start at the end nearest ``seed_value`` when the values are numbers."""
+    to start at the end nearest ``seed_value`` when the values are numbers. A numeric seed inside
+    the range splits it there first (the values below it and the rest, walking away from it on
+    both sides), so no chain's first warm start jumps across the seed's neighbours."""
     n = max(1, min(workers, len(cases)))
+    if not (_is_number(seed_value) and all(_is_number(c.value) for c in cases)):
+        return _contiguous(cases, n)
+    below = [c for c in cases if c.value < seed_value]
+    above = [c for c in cases if c.value >= seed_value]
+    if n >= 2 and below and above:
+        n_below = min(n - 1, max(1, round(n * len(below) / len(cases))))
+        sides = [(below, n_below), (above, n - n_below)]
+    else:
+        sides = [(cases, n)]
+    return [chain[::-1] if abs(chain[-1].value - seed_value) < abs(chain[0].value - seed_value) else chain
+            for side, k in sides for chain in _contiguous(side, k)]
+
+
+def _contiguous(cases: list[SweepCase], n: int) -> list[list[SweepCase]]:
+    """``cases`` cut into ``n`` contiguous runs whose lengths differ by at most one."""
     size, extra = divmod(len(cases), n)
     out, i = [], 0
     for k in range(n):
-        chain = cases[i:i + size + (k < extra)]
-        i += len(chain)
-        if _is_number(seed_value) and all(_is_number(c.value) for c in chain) \
-                and abs(chain[-1].value - seed_value) < abs(chain[0].value - seed_value):
-            chain = chain[::-1]
-        out.append(chain)
+        out.append(cases[i:i + size + (k < extra)])
+        i += len(out[-1])
     return out
 
 
@@ -187,7 +204,8 @@ def run_sweep(case: GaitCase, param: SweepParam, out_dir: str | Path, *, jobs: i
     if jobs is not None and jobs < 1:
         raise InputError(f"--jobs {jobs}: must be an integer ≥ 1")
     seed = GaitSolution.load(warm_from) if warm_from is not None else None
-    seed_value = seed.summary.get("case", {}).get("settings", {}).get(param.name) if seed else None
+    section, _, key = param.name.rpartition(".")
+    seed_value = seed.summary.get("case", {}).get(section or "settings", {}).get(key) if seed else None
     started = time.perf_counter()
 
     def say(text: str) -> None:
@@ -203,7 +221,8 @@ def run_sweep(case: GaitCase, param: SweepParam, out_dir: str | Path, *, jobs: i
             c = chain.cases.pop(0)
             c.start = "cold" if chain.x0 is None else f"warm from {chain.x0.summary.get('name', 'seed')}"
             say(f"{param.name}={c.value}: solving ({c.start})")
-            running[executor.submit(solve_case, c.case.to_dict(), c.case.source, chain.x0)] = (chain, c)
+            x0 = None if chain.x0 is None else dataclasses.replace(chain.x0, model=None)   # saving built it
+            running[executor.submit(solve_case, c.case.to_dict(), c.case.source, x0)] = (chain, c)
 
         for chain in planned:
             submit(chain)

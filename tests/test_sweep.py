@@ -18,6 +18,8 @@ import pytest
 from drake_runner.cli import main
 from drake_runner.running.formulation import RunningSettings
 from drake_runner.solution import GaitSolution
+from drake_runner.case import load_case
+from drake_runner.sweep import SweepCase, chains, parse_param, plan
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE = ROOT / "examples/cases/running_3.0.toml"
@@ -46,7 +48,12 @@ def _rows(out: Path) -> list[dict]:
      "(Eq 7.1 holds up to 400 m/min)"),
     ("speed_mps=2.5:5.0",
      "--param speed_mps=2.5:5.0: expected NAME=START:STOP:STEP or NAME=V1,V2,... with NAME a [settings] "
-     f"field ({SETTINGS})"),
+     f"field ({SETTINGS}) or a [subject] or [model] field as subject.NAME, model.NAME"),
+    ("solver.name=snopt",
+     "--param solver.name=snopt: solver.name: the section must be one of settings, subject, model "
+     "(a bare name is a [settings] field)"),
+    ("model.torque_scale=1.0,0",
+     f"--param model.torque_scale=1.0,0: {CASE}: model.torque_scale = 0: allowed 0 < torque_scale ≤ 10"),
     ("speed_mps=5.0:2.5:0.5", "--param speed_mps=5.0:2.5:0.5: no values from START to STOP with this STEP's sign"),
     ("num_control_points=8,9.5",
      f"--param num_control_points=8,9.5: {CASE}: settings.num_control_points = 9.5: must be an integer"),
@@ -67,16 +74,42 @@ def test_scheduler_without_dask_is_a_clear_error(tmp_path, capsys, monkeypatch):
                                        "extra: python3 -m pip install -e '.[dask]'\n")
 
 
+@pytest.mark.parametrize("values, workers, seed, expected", [
+    ((2.5, 3.0, 3.5, 4.0, 4.5, 5.0), 2, 3.0, [[2.5], [3.0, 3.5, 4.0, 4.5, 5.0]]),   # split at the seed
+    ((2.5, 3.0, 3.5, 4.0), 3, 3.2, [[2.5], [3.0], [3.5, 4.0]]),
+    ((2.5, 3.0, 3.5, 4.0), 2, 2.0, [[2.5, 3.0], [3.5, 4.0]]),                         # seed below the range
+    ((2.5, 3.0, 3.5, 4.0), 2, 5.0, [[3.0, 2.5], [4.0, 3.5]]),                         # seed above it
+    ((2.5, 3.0, 3.5), 1, 3.0, [[2.5, 3.0, 3.5]]),
+    ((2.5, 3.0, 3.5), 2, None, [[2.5, 3.0], [3.5]]),                                  # cold: as given
+])
+def test_chains_walk_away_from_the_seed(values, workers, seed, expected):
+    cases = [SweepCase(v, None, Path(f"v{v}")) for v in values]
+    assert [[c.value for c in chain] for chain in chains(cases, workers, seed)] == expected
+
+
+def test_a_model_or_subject_field_can_be_swept(tmp_path):
+    case = load_case(CASE)
+    cases = plan(case, parse_param("model.torque_scale=1.25:1.0:-0.125", case), tmp_path)
+    assert [(c.value, c.case.torque_scale, c.directory.name) for c in cases] == [
+        (1.25, 1.25, "torque_scale_1.25"), (1.125, 1.125, "torque_scale_1.125"), (1.0, 1.0, "torque_scale_1.0")]
+    assert all(c.case.settings == case.settings for c in cases)
+    (heavier,) = plan(case, parse_param("subject.body_mass_kg=80", case), tmp_path)
+    assert heavier.case.body_mass_kg == 80 and heavier.case.torque_scale == case.torque_scale
+
+
 def test_warm_sweep_in_two_processes(running_3_0_dir, tmp_path, capsys):
     out = tmp_path / "sweep"
-    assert main(["sweep", str(CASE), "--param", "speed_mps=3.05,3.1", "--out", str(out), "--jobs", "2",
+    assert main(["sweep", str(CASE), "--param", "speed_mps=3.05,3.1,3.15", "--out", str(out), "--jobs", "2",
                  "--warm-from", str(running_3_0_dir)]) == 0
     err = capsys.readouterr().err
-    assert "2 value(s) of speed_mps in 2 chain(s) on 2 process(es)" in err
+    assert "3 value(s) of speed_mps in 2 chain(s) on 2 process(es)" in err
     rows = _rows(out)
-    assert [float(r["speed_mps"]) for r in rows] == [3.05, 3.1]
+    assert [float(r["speed_mps"]) for r in rows] == [3.05, 3.1, 3.15]
+    # chains [3.05, 3.1] and [3.15]: 3.1 is warm-started from its chain's 3.05 solution
+    assert [r["start"] for r in rows] == ["warm from running_3.0", "warm from running_3.0 speed_mps=3.05",
+                                          "warm from running_3.0"]
     for row in rows:
-        assert row["converged"] == "True" and row["start"] == "warm from running_3.0"
+        assert row["converged"] == "True"
         assert f"speed_mps={float(row['speed_mps'])}: optimal (snopt" in err
         solution = GaitSolution.load(out / row["dir"])
         s = solution.summary
@@ -84,7 +117,7 @@ def test_warm_sweep_in_two_processes(running_3_0_dir, tmp_path, capsys):
         assert float(row["objective"]) == s["objective"] and float(row["wall_time_s"]) == s["wall_time_s"]
         assert float(row["peak_knee_torque_Nm"]) == s["peak_knee_torque_Nm"]
     table = (out / "summary.md").read_text()
-    assert table.count("| yes |") == 2 and "| speed_mps_3.05 |" in table and "| speed_mps_3.1 |" in table
+    assert table.count("| yes |") == 3 and "| speed_mps_3.05 |" in table and "| speed_mps_3.15 |" in table
 
 
 def test_sweep_on_a_dask_local_cluster(running_3_0_dir, tmp_path, capsys):

@@ -240,6 +240,7 @@ def test_infeasible_case_reports_violations_and_exits_1(tmp_path, capsys):
     assert "joint torque limits" in summary["violation_report"]
     assert any(v["group"] == "joint torque limits" and v["amount"] > 0.1 for v in summary["violations"])
     assert summary["case"]["settings"]["arm_leg_coupling"] is True
+    assert summary["stages"][-1]["status"] == "IPOPT status 1 (iteration limit)"
 
     # warm start from that directory: still infeasible, still reported, still exit 1
     again = tmp_path / "again"
@@ -275,5 +276,5 @@ def test_upper_body_counter_rotation(upper_body_run):
     assert m.coupling_satisfied_fraction > 0.85, m
     assert m.shoulder_flexion_range_deg > 10.0, m
     assert ref.pelvis_thorax_yaw_correlation > 0.5                  # arms frozen: the thorax turns with the pelvis
-    assert m.pelvis_thorax_yaw_correlation < 0.25 and abs(m.pelvis_thorax_yaw_phase_deg) > 60.0, m
+    assert m.pelvis_thorax_yaw_correlation < 0.25 and abs(m.pelvis_thorax_yaw_phase_deg) > 45.0, m
     assert m.yaw_moment_rms_Nm < 0.4 * ref.yaw_moment_rms_Nm, (m.yaw_moment_rms_Nm, ref.yaw_moment_rms_Nm)

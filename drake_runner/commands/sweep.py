@@ -1,7 +1,8 @@
 """``drake-runner sweep CASE.toml --param NAME=START:STOP:STEP --out OUTDIR [--jobs N]
 [--warm-from DIR] [--scheduler ADDRESS] [--force]``: a case solved for each value of one setting.
 
-``--param`` names a ``[settings]`` field of the case and its values: a range (stop included when on
+``--param`` names a ``[settings]`` field of the case (or ``model.torque_scale``,
+``subject.body_mass_kg``, ``subject.stature_m``: a [model] or [subject] field) and its values: a range (stop included when on
 the grid) or a comma list, each validated by the case schema. Values are solved in warm-started
 chains, in parallel processes (``--jobs``, default the core count) or on a Dask cluster
 (``--scheduler``, the optional ``dask`` extra); results go to OUTDIR/<NAME>_<value>/ with
@@ -19,7 +20,8 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("sweep", help="solve a case over a range of one setting, warm-started, in parallel")
     p.add_argument("case", metavar="CASE.toml", help="running case file (see examples/cases/)")
     p.add_argument("--param", required=True, metavar="NAME=START:STOP:STEP",
-                   help="a [settings] field and its values, e.g. speed_mps=2.5:5.0:0.5 or speed_mps=3.0,3.5")
+                   help="a [settings] field (or model.NAME, subject.NAME) and its values, e.g. speed_mps=2.5:5.0:0.5, "
+                        "speed_mps=3.0,3.5 or model.torque_scale=1.25:1.0:-0.05")
     p.add_argument("--out", required=True, metavar="OUTDIR", help="directory for the results and summary tables")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="parallel chains (default: core count, or the cluster's threads with --scheduler)")
