@@ -57,6 +57,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     optimality_tolerance = 1e-4        # > 0 … 1
     max_iterations = 3000              # integer ≥ 0
     stages = ["feasible", "optimal"]   # subset, in order; [] evaluates the template only
+    time_limit_s = 600.0               # optional, > 0 s: wall-time limit of each stage (default none)
 
 ``GaitCase`` is a frozen dataclass: change a field with ``dataclasses.replace`` (or
 ``case.with_settings(speed_mps=3.5)``); ``to_dict()`` writes the same schema back (stored in a
@@ -167,6 +168,8 @@ class GaitCase:
         out["solver"] = {"name": self.solver.solver, "feasibility_tolerance": self.solver.feasibility_tolerance,
                          "optimality_tolerance": self.solver.optimality_tolerance,
                          "max_iterations": self.solver.max_iterations, "stages": list(self.solver.stages)}
+        if math.isfinite(self.solver.time_limit_s):
+            out["solver"]["time_limit_s"] = self.solver.time_limit_s
         return out
 
 
@@ -310,7 +313,7 @@ _SCHEMAS = {
 }
 _TOP_KEYS = ("motion", "name", "description", "settings", "subject", "model", "loads", "solver")
 _LOAD_KEYS = ("name", "segment", "point_m", "weight_N", "force_N")
-_SOLVER_KEYS = ("name", "feasibility_tolerance", "optimality_tolerance", "max_iterations", "stages")
+_SOLVER_KEYS = ("name", "feasibility_tolerance", "optimality_tolerance", "max_iterations", "stages", "time_limit_s")
 
 
 def load_case(path: str | Path) -> GaitCase:
@@ -450,8 +453,10 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
     if not isinstance(stages, list) or any(s not in ("feasible", "optimal") for s in stages) \
             or len(set(stages)) != len(stages):
         c.fail("solver.stages", stages, "allowed: a list of distinct 'feasible', 'optimal' (in solve order)")
+    time_limit = c.number("solver.time_limit_s", solver.get("time_limit_s", defaults.time_limit_s), 0.0,
+                          lo_open=True, allow_inf=True, allowed="allowed time_limit_s > 0 s (wall time per stage)")
     options = SolveOptions(solver=solver_name, feasibility_tolerance=feas, optimality_tolerance=opt,
-                           max_iterations=iters, stages=tuple(stages))
+                           max_iterations=iters, stages=tuple(stages), time_limit_s=time_limit)
 
     return GaitCase(settings=settings, name=name, description=description, stature_m=stature,
                        body_mass_kg=mass, limit_set=limit_set, torque_scale=torque_scale,

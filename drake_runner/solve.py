@@ -6,6 +6,7 @@ objective, worst violation, elapsed) is printed at most once per ``progress_peri
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import sys
@@ -34,6 +35,7 @@ SNOPT_INFO = {1: "optimality conditions satisfied", 2: "feasible point found", 3
               15: "infeasible linear constraints in QP subproblem", 21: "unbounded objective",
               22: "constraint violation limit reached", 31: "iteration limit reached",
               32: "major iteration limit reached", 33: "the superbasics limit is too small",
+              34: "time limit reached",
               41: "current point cannot be improved", 42: "singular basis", 43: "cannot satisfy the general constraints",
               44: "ill-conditioned null-space basis"}
 
@@ -45,6 +47,7 @@ class SolveOptions:
     optimality_tolerance: float = 1e-4
     max_iterations: int = 3000
     stages: tuple[str, ...] = ("feasible", "optimal")
+    time_limit_s: float = math.inf   # wall-time limit of each stage (IPOPT max_wall_time, SNOPT Time limit)
     progress_period_s: float = 2.0
     verbose: bool = True
     extra: tuple[tuple[str, object], ...] = ()   # raw solver options, e.g. (("Hessian full memory", 1),)
@@ -52,6 +55,8 @@ class SolveOptions:
     def __post_init__(self):
         if self.solver not in SOLVERS:
             raise InputError(f"solver = {self.solver!r}: allowed values are {', '.join(SOLVERS)}")
+        if not self.time_limit_s > 0:
+            raise InputError(f"time_limit_s = {self.time_limit_s}: must be > 0 s")
         for s in self.stages:
             if s not in ("feasible", "optimal"):
                 raise InputError(f"stages contains {s!r}: allowed stages are 'feasible', 'optimal'")
@@ -122,6 +127,8 @@ def _configure(options: SolveOptions, log_path: str):
         opts.SetOption(sid, "Major optimality tolerance", options.optimality_tolerance)
         opts.SetOption(sid, "Major iterations limit", options.max_iterations)
         opts.SetOption(sid, "Iterations limit", 100000)
+        if math.isfinite(options.time_limit_s):
+            opts.SetOption(sid, "Time limit", options.time_limit_s)
         for key, value in options.extra:
             opts.SetOption(sid, key, value)
         return SnoptSolver(), opts
@@ -129,6 +136,8 @@ def _configure(options: SolveOptions, log_path: str):
     opts.SetOption(sid, "tol", options.optimality_tolerance)
     opts.SetOption(sid, "constr_viol_tol", options.feasibility_tolerance)
     opts.SetOption(sid, "max_iter", options.max_iterations)
+    if math.isfinite(options.time_limit_s):
+        opts.SetOption(sid, "max_wall_time", options.time_limit_s)
     # Stop at a point that stays acceptable (10× the tolerances) for 10 iterations: on the running
     # problem IPOPT's quasi-Newton tail otherwise creeps for minutes at < 0.1 % objective change.
     opts.SetOption(sid, "acceptable_tol", 10 * options.optimality_tolerance)
@@ -168,7 +177,9 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
         t0 = time.perf_counter()
         out = solver.Solve(prog, x, opts)
         wall = time.perf_counter() - t0
-        x = np.asarray(out.GetSolution(xvars), dtype=float)
+        x_stage = np.asarray(out.GetSolution(xvars), dtype=float)
+        # A solver stopped before its first iterate (e.g. a time limit) may return NaN: keep the start.
+        x = x_stage if np.all(np.isfinite(x_stage)) else x
         details = out.get_solver_details()
         status = (f"SNOPT info {details.info} ({SNOPT_INFO.get(details.info, 'see the SNOPT manual')})"
                   if options.solver == "snopt"

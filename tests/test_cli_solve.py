@@ -45,6 +45,17 @@ def test_solve_writes_unconverged_results_and_exits_1(tmp_path, case, capsys):
     assert (out / "trajectory.csv").is_file() and len(list((out / "plots").glob("*.png"))) == len(PLOT_FILES)
 
 
+def test_time_limit_stops_a_solve_and_is_reported(tmp_path, case, capsys):
+    case.write_text(TINY.replace("stages = []", 'name = "ipopt"\nstages = ["optimal"]\ntime_limit_s = 2.0'))
+    out = tmp_path / "res"
+    assert main(["solve", str(case), "--out", str(out), "--quiet"]) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["converged"] is False and summary["case"]["solver"]["time_limit_s"] == 2.0
+    (kinematic, optimal) = summary["stages"]
+    assert optimal["status"] == "IPOPT status 3 (wall time limit)" and optimal["wall_time_s"] < 10.0
+    assert "NOT CONVERGED" in capsys.readouterr().err
+
+
 def test_refuses_overwrite_without_force(tmp_path, case, capsys):
     out = tmp_path / "res"
     assert main(["solve", str(case), "--out", str(out), "--quiet", "--no-plots"]) == 1

@@ -82,3 +82,14 @@ def test_infeasible_problem_reports_violations(toy):
     assert amounts == sorted(amounts, reverse=True) and amounts[0] > 0.1
     report = format_violation_report(result.violations)
     assert "violated" in report and result.violations[0].group in report
+
+
+
+def test_a_stage_stopped_before_its_first_iterate_keeps_the_start(toy):
+    """IPOPT stopped by its time limit during initialisation returns NaN: the stage keeps its
+    start point and is reported unconverged (evaluating NaN would abort inside Drake)."""
+    problem = _problem(toy, 0.5)
+    x0 = np.zeros(toy.num_variables)
+    result = solve(problem, x0, SolveOptions(solver="ipopt", stages=("optimal",), time_limit_s=1e-9, verbose=False))
+    assert not result.converged and not result.stages[-1].success
+    np.testing.assert_array_equal(result.x, x0)
