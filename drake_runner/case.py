@@ -58,6 +58,8 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     max_iterations = 3000              # integer ≥ 0
     stages = ["feasible", "optimal"]   # subset, in order; [] evaluates the template only
     time_limit_s = 600.0               # optional, > 0 s: wall-time limit of each stage (default none)
+    polish = true                      # optional (default false): an unconverged IPOPT optimum is
+                                       # finished by SNOPT from its last point ("polish" stage)
 
 ``GaitCase`` is a frozen dataclass: change a field with ``dataclasses.replace`` (or
 ``case.with_settings(speed_mps=3.5)``); ``to_dict()`` writes the same schema back (stored in a
@@ -170,6 +172,8 @@ class GaitCase:
                          "max_iterations": self.solver.max_iterations, "stages": list(self.solver.stages)}
         if math.isfinite(self.solver.time_limit_s):
             out["solver"]["time_limit_s"] = self.solver.time_limit_s
+        if self.solver.polish:
+            out["solver"]["polish"] = True
         return out
 
 
@@ -313,7 +317,8 @@ _SCHEMAS = {
 }
 _TOP_KEYS = ("motion", "name", "description", "settings", "subject", "model", "loads", "solver")
 _LOAD_KEYS = ("name", "segment", "point_m", "weight_N", "force_N")
-_SOLVER_KEYS = ("name", "feasibility_tolerance", "optimality_tolerance", "max_iterations", "stages", "time_limit_s")
+_SOLVER_KEYS = ("name", "feasibility_tolerance", "optimality_tolerance", "max_iterations", "stages", "time_limit_s",
+                "polish")
 
 
 def load_case(path: str | Path) -> GaitCase:
@@ -455,8 +460,11 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
         c.fail("solver.stages", stages, "allowed: a list of distinct 'feasible', 'optimal' (in solve order)")
     time_limit = c.number("solver.time_limit_s", solver.get("time_limit_s", defaults.time_limit_s), 0.0,
                           lo_open=True, allow_inf=True, allowed="allowed time_limit_s > 0 s (wall time per stage)")
+    polish = solver.get("polish", defaults.polish)
+    if not isinstance(polish, bool):
+        c.fail("solver.polish", polish, "allowed: true or false")
     options = SolveOptions(solver=solver_name, feasibility_tolerance=feas, optimality_tolerance=opt,
-                           max_iterations=iters, stages=tuple(stages), time_limit_s=time_limit)
+                           max_iterations=iters, stages=tuple(stages), time_limit_s=time_limit, polish=polish)
 
     return GaitCase(settings=settings, name=name, description=description, stature_m=stature,
                        body_mass_kg=mass, limit_set=limit_set, torque_scale=torque_scale,

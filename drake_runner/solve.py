@@ -6,6 +6,7 @@ objective, worst violation, elapsed) is printed at most once per ``progress_peri
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -48,6 +49,7 @@ class SolveOptions:
     max_iterations: int = 3000
     stages: tuple[str, ...] = ("feasible", "optimal")
     time_limit_s: float = math.inf   # wall-time limit of each stage (IPOPT max_wall_time, SNOPT Time limit)
+    polish: bool = False             # IPOPT's unconverged optimal stage → a SNOPT "polish" stage from its point
     progress_period_s: float = 2.0
     verbose: bool = True
     extra: tuple[tuple[str, object], ...] = ()   # raw solver options, e.g. (("Hessian full memory", 1),)
@@ -113,7 +115,7 @@ class _Progress:
         self.last = now
         v = self.problem.violations(x)
         worst = f"{v[0].amount:.2e} ({v[0].group}: {v[0].label})" if v else "0"
-        obj = sum(self.problem.objective_terms(x).values()) if self.stage == "optimal" else 0.0
+        obj = sum(self.problem.objective_terms(x).values()) if self.stage != "feasible" else 0.0
         print(f"  [{self.stage}] eval {self.problem.evaluator.num_evaluations:5d}  "
               f"objective {obj:12.5g}  max violation {worst}  {now - self.t0:6.1f} s",
               file=sys.stderr, flush=True)
@@ -161,48 +163,60 @@ def _iterations(log_path: str, solver: str) -> int | None:
 
 
 def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = SolveOptions()) -> SolveResult:
-    """Run the requested stages from ``x0``; each stage starts where the previous one ended."""
-    x = np.asarray(x0, dtype=float).copy()
-    result = SolveResult(x=x, converged=False)
+    """Run the requested stages from ``x0``; each stage starts where the previous one ended. With
+    ``options.polish`` an unconverged last "optimal" stage of IPOPT is followed by a "polish"
+    stage: SNOPT's active-set SQP from IPOPT's last point (same tolerances and time limit, the
+    default iteration limit, no raw options)."""
+    result = SolveResult(x=np.asarray(x0, dtype=float).copy(), converged=False)
     t_start = time.perf_counter()
-    evaluator = problem.evaluator
     for stage in options.stages:
-        prog, xvars = problem.build_program(with_goals=(stage == "optimal"))
-        progress = _Progress(problem, stage, options)
-        prog.AddVisualizationCallback(progress, xvars)
-        fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
-        os.close(fd)
-        solver, opts = _configure(options, log_path)
-        evals0, dyn0 = evaluator.num_evaluations, evaluator.dynamics_time_s
-        t0 = time.perf_counter()
-        out = solver.Solve(prog, x, opts)
-        wall = time.perf_counter() - t0
-        x_stage = np.asarray(out.GetSolution(xvars), dtype=float)
-        # A solver stopped before its first iterate (e.g. a time limit) may return NaN: keep the start.
-        x = x_stage if np.all(np.isfinite(x_stage)) else x
-        details = out.get_solver_details()
-        status = (f"SNOPT info {details.info} ({SNOPT_INFO.get(details.info, 'see the SNOPT manual')})"
-                  if options.solver == "snopt"
-                  else f"IPOPT status {details.status} ({IPOPT_STATUS.get(details.status, 'unknown')})")
-        violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
-        report = StageReport(stage, options.solver, bool(out.is_success()), status,
-                             _iterations(log_path, options.solver),
-                             evaluator.num_evaluations - evals0, wall,
-                             sum(problem.objective_terms(x).values()),
-                             violations[0].amount if violations else 0.0,
-                             evaluator.dynamics_time_s - dyn0)
-        os.unlink(log_path)
-        result.stages.append(report)
-        if options.verbose:
-            print(f"  [{stage}] {status}: success={report.success} iterations={report.iterations} "
-                  f"evaluations={report.evaluations} wall={wall:.1f} s (dynamics {report.dynamics_time_s:.1f} s) "
-                  f"objective={report.objective:.6g} "
-                  f"max violation={report.max_violation:.2e}", file=sys.stderr, flush=True)
-        result.x, result.violations = x, violations
-        if not report.success and stage == "feasible" and violations:
+        _run_stage(problem, result, stage, options)
+        if not result.stages[-1].success and stage == "feasible" and result.violations:
             break
     result.converged = bool(result.stages and result.stages[-1].success and not result.violations)
+    if (options.polish and not result.converged and options.solver == "ipopt"
+            and result.stages and result.stages[-1].stage == "optimal"):
+        polish = dataclasses.replace(options, solver="snopt", max_iterations=SolveOptions.max_iterations, extra=())
+        _run_stage(problem, result, "polish", polish)
+        result.converged = result.stages[-1].success and not result.violations
     if options.verbose and not result.converged:
         print(format_violation_report(result.violations), file=sys.stderr, flush=True)
     result.wall_time_s = time.perf_counter() - t_start
     return result
+
+
+def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, options: SolveOptions) -> None:
+    """One solver run from ``result.x``: "feasible" without the goals, "optimal"/"polish" with
+    them; appends its ``StageReport`` and updates ``result.x`` and ``result.violations``."""
+    evaluator = problem.evaluator
+    prog, xvars = problem.build_program(with_goals=(stage != "feasible"))
+    prog.AddVisualizationCallback(_Progress(problem, stage, options), xvars)
+    fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
+    os.close(fd)
+    solver, opts = _configure(options, log_path)
+    evals0, dyn0 = evaluator.num_evaluations, evaluator.dynamics_time_s
+    t0 = time.perf_counter()
+    out = solver.Solve(prog, result.x, opts)
+    wall = time.perf_counter() - t0
+    x_stage = np.asarray(out.GetSolution(xvars), dtype=float)
+    # A solver stopped before its first iterate (e.g. a time limit) may return NaN: keep the start.
+    x = x_stage if np.all(np.isfinite(x_stage)) else result.x
+    details = out.get_solver_details()
+    status = (f"SNOPT info {details.info} ({SNOPT_INFO.get(details.info, 'see the SNOPT manual')})"
+              if options.solver == "snopt"
+              else f"IPOPT status {details.status} ({IPOPT_STATUS.get(details.status, 'unknown')})")
+    violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
+    report = StageReport(stage, options.solver, bool(out.is_success()), status,
+                         _iterations(log_path, options.solver),
+                         evaluator.num_evaluations - evals0, wall,
+                         sum(problem.objective_terms(x).values()),
+                         violations[0].amount if violations else 0.0,
+                         evaluator.dynamics_time_s - dyn0)
+    os.unlink(log_path)
+    result.stages.append(report)
+    if options.verbose:
+        print(f"  [{stage}] {status}: success={report.success} iterations={report.iterations} "
+              f"evaluations={report.evaluations} wall={wall:.1f} s (dynamics {report.dynamics_time_s:.1f} s) "
+              f"objective={report.objective:.6g} "
+              f"max violation={report.max_violation:.2e}", file=sys.stderr, flush=True)
+    result.x, result.violations = x, violations

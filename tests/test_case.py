@@ -87,6 +87,7 @@ BAD = [
      "solver.stages = ['optimal', 'fast']: allowed: a list of distinct 'feasible', 'optimal' (in solve order)"),
     ("solver time limit", GOOD + '[solver]\ntime_limit_s = 0\n',
      "solver.time_limit_s = 0: allowed time_limit_s > 0 s (wall time per stage)"),
+    ("solver polish", GOOD + '[solver]\npolish = "yes"\n', "solver.polish = 'yes': allowed: true or false"),
     ("motion", GOOD.replace('"running"', '"hopping"', 1),
      "motion = 'hopping': allowed values are 'running', 'walking'"),
     ("walking field in a running case", GOOD.replace("[settings]", "[settings]\ndouble_support_fraction = 0.2", 1),

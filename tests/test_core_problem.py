@@ -1,6 +1,8 @@
 """The core on a small floating plant: B-spline basis, the violation report of an infeasible
 problem, and a solved flight (ballistic) motion whose ground wrench vanishes."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.multibody.parsing import Parser
@@ -93,3 +95,16 @@ def test_a_stage_stopped_before_its_first_iterate_keeps_the_start(toy):
     result = solve(problem, x0, SolveOptions(solver="ipopt", stages=("optimal",), time_limit_s=1e-9, verbose=False))
     assert not result.converged and not result.stages[-1].success
     np.testing.assert_array_equal(result.x, x0)
+
+
+def test_polish_finishes_with_snopt_where_ipopt_stops(toy):
+    """IPOPT refuses the toy (more equality rows than free variables: "too few degrees of
+    freedom"); the polish stage hands its point to SNOPT, which solves it."""
+    problem = _problem(toy, 0.5)
+    x0 = np.zeros(toy.num_variables)
+    ipopt = SolveOptions(solver="ipopt", stages=("optimal",), verbose=False)
+    assert not solve(problem, x0, ipopt).converged
+    result = solve(problem, x0, dataclasses.replace(ipopt, polish=True))
+    assert [(s.stage, s.solver) for s in result.stages] == [("optimal", "ipopt"), ("polish", "snopt")]
+    assert result.converged, format_violation_report(result.violations)
+    assert toy.control_points(result.x)[6, -1] == pytest.approx(0.5)
