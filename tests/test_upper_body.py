@@ -151,6 +151,24 @@ def test_families_appear_only_when_enabled(step):
     assert plain.problem.evaluator.dynamics.layout.size < ev.dynamics.layout.size  # no extra points
 
 
+def test_the_stride_carries_the_formulation_over_both_steps():
+    """formulation = "stride": the coupling at every sample and the yaw goal over both supports."""
+    from drake_runner.running.stride import build_running_stride
+
+    settings = RunningSettings(formulation="stride", arm_leg_coupling=True, yaw_weight=1e8, **SMALL)
+    stride = build_running_stride(build_human(limit_set="upper_body"), settings)
+    problem, ev = stride.problem, stride.problem.evaluator
+    coupling = [c for c in problem.path_constraints if c.group == COUPLING]
+    assert len(coupling) == 2 and all(list(c.samples) == list(range(ev.grid.num_samples)) for c in coupling)
+    (yaw,) = [g for g in problem.goals if g.name == YAW]
+    t1, t2, t_s, T = stride.timing.phase_boundaries_s()
+    assert yaw.weights_s.sum() == pytest.approx(2 * t_s, rel=1e-12)    # two supports, no flight
+    assert {"l_shoulder", "l_elbow", "r_hip", "r_knee", "r_shoulder", "r_elbow", "l_hip", "l_knee"} <= set(
+        ev.dynamics.layout.point_names)
+    x = np.zeros(ev.num_variables)
+    assert np.isfinite(sum(problem.objective_terms(x).values())) and problem.violations(x)
+
+
 def test_coupling_rows_reach_the_drake_program(step):
     prog, _ = step.problem.build_program(True)
     with_coupling = [b for b in prog.generic_constraints() if COUPLING in b.evaluator().get_description()]

@@ -38,7 +38,8 @@ from drake_runner.motion.bspline import BsplineMotion, phase_knots
 from drake_runner.motion.grid import TimeGrid
 from drake_runner.problem import PredictionProblem
 from drake_runner.running.formulation import (RunningSettings, rear_heel_row, running_constraints,
-                                              running_dynamics, running_goals, supported_weight_N)
+                                              running_dynamics, running_goals, supported_weight_N,
+                                              yaw_moment_goals)
 from drake_runner.running.schedule import STRIKE_GAP_S, TOL_S, StepSchedule, support_body_at
 
 END_OF_STEP_S = STRIKE_GAP_S / 10   # T⁻ = T − this: the right step's last sample
@@ -111,7 +112,7 @@ def build_running_stride(model: HumanModel, settings: RunningSettings, loads: li
     t_end_of_step = T - END_OF_STEP_S
     grid = TimeGrid.from_breakpoints(list(motion.knots_s) + bounds[1:-1],
                                      settings.points_per_interval).with_times([t_end_of_step])
-    dynamics = running_dynamics(model, loads)
+    dynamics = running_dynamics(model, loads, settings)
     layout = dynamics.layout
 
     right, left = stride_footprints(model, path, timing.step_length_m, settings.foot_offset_m)
@@ -130,6 +131,9 @@ def build_running_stride(model: HumanModel, settings: RunningSettings, loads: li
     constraints = running_constraints(model, layout, schedule, settings, supported_weight_N(model, loads),
                                       grid.num_samples)
     goals = running_goals(model, settings, timing, strikes)
+    goals += yaw_moment_goals(evaluator, model, settings,
+                              sorted(set(grid.indices_in(0.0, t_s)) | set(grid.indices_in(T, T + t_s))),
+                              supported_weight_N(model, loads))
     stride_m = 2 * timing.step_length_m
     linear = stride_periodicity(motion, model, active, path, stride_m)
 
