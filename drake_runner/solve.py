@@ -30,15 +30,14 @@ IPOPT_STATUS = {0: "success", 1: "iteration limit", 2: "CPU time limit", 3: "wal
                 10: "restoration failure", 11: "error in step computation", 12: "invalid number",
                 13: "too few degrees of freedom", 14: "invalid option", 15: "out of memory",
                 16: "internal error", 17: "unassigned"}
-SNOPT_INFO = {1: "optimality conditions satisfied", 2: "feasible point found", 3: "requested accuracy could not be achieved",
-              11: "infeasible linear constraints", 12: "infeasible linear equalities",
-              13: "nonlinear infeasibilities minimized", 14: "infeasibilities minimized",
-              15: "infeasible linear constraints in QP subproblem", 21: "unbounded objective",
-              22: "constraint violation limit reached", 31: "iteration limit reached",
-              32: "major iteration limit reached", 33: "the superbasics limit is too small",
-              34: "time limit reached",
-              41: "current point cannot be improved", 42: "singular basis", 43: "cannot satisfy the general constraints",
-              44: "ill-conditioned null-space basis"}
+SNOPT_INFO = {1: "optimality conditions satisfied", 2: "feasible point found",
+              3: "requested accuracy could not be achieved", 11: "infeasible linear constraints",
+              12: "infeasible linear equalities", 13: "nonlinear infeasibilities minimized",
+              14: "infeasibilities minimized", 15: "infeasible linear constraints in QP subproblem",
+              21: "unbounded objective", 22: "constraint violation limit reached", 31: "iteration limit reached",
+              32: "major iteration limit reached", 33: "the superbasics limit is too small", 34: "time limit reached",
+              41: "current point cannot be improved", 42: "singular basis",
+              43: "cannot satisfy the general constraints", 44: "ill-conditioned null-space basis"}
 
 
 @dataclass(frozen=True)

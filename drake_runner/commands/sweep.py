@@ -1,9 +1,9 @@
 """``drake-runner sweep CASE.toml --param NAME=START:STOP:STEP --out OUTDIR [--jobs N]
 [--warm-from DIR] [--scheduler ADDRESS] [--force]``: a case solved for each value of one setting.
 
-``--param`` names a ``[settings]`` field of the case (or ``model.torque_scale``,
-``subject.body_mass_kg``, ``subject.stature_m``: a [model] or [subject] field) and its values: a range (stop included when on
-the grid) or a comma list, each validated by the case schema. Values are solved in warm-started
+``--param`` names a ``[settings]`` field of the case (or a [model] or [subject] field:
+``model.torque_scale``, ``subject.body_mass_kg``, ``subject.stature_m``) and its values: a range
+(stop included when on the grid) or a comma list, each validated by the case schema. Values are solved in warm-started
 chains, in parallel processes (``--jobs``, default the core count) or on a Dask cluster
 (``--scheduler``, the optional ``dask`` extra); results go to OUTDIR/<NAME>_<value>/ with
 OUTDIR/summary.md and summary.csv (:mod:`drake_runner.sweep`). Progress per case on stderr.
