@@ -12,6 +12,8 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     level = 0.001                      # skill, -0.001 … 0.001 (Eq 7.1)
     level2 = 0.0001                    # skill, -0.0001 … 0.0001 (Eq 7.3)
     foot_offset_m = 0.01               # D_f, 0 … 0.5 m
+    step_length_m = 1.15               # optional override of Eq 7.1, 0.2 … 3 m
+    flight_time_s = 0.12               # optional override of Eq 7.3, 0 < t < the step time, s
     friction_coefficient = 0.8         # > 0 … 2
     clearance_m = 0.001                # ≥ 0 … 0.1 m
     torque_weight = 1.0                # ≥ 0
@@ -79,7 +81,7 @@ import numpy as np
 
 from drake_runner.dynamics.loads import PointLoad
 from drake_runner.errors import InputError
-from drake_runner.gait.running_timing import MAX_FORMULA_SPEED_MPS, running_timing
+from drake_runner.gait.running_timing import MAX_FORMULA_SPEED_MPS
 from drake_runner.running.formulation import RunningSettings
 from drake_runner.solve import SOLVERS, SolveOptions
 from drake_runner.walking.formulation import WalkingSettings
@@ -292,6 +294,7 @@ _SCHEMAS = {
         "impact_fraction": (0.0, 1.0, True, False, ""),
         "objective_scale": (0.0, math.inf, True, False, ""),
         "step_length_m": (0.2, 3.0, False, False, "m"),
+        "flight_time_s": (0.0, 1.0, True, True, "s"),
         "path_radius_m": (0.5, math.inf, False, False, "m"),
         "yaw_weight": (0.0, math.inf, False, False, ""),
     }, {"num_control_points": 7, "points_per_interval": 0},
@@ -387,9 +390,10 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
                "a curved path needs formulation = \"stride\" (the step's mirror symmetry holds only on a straight line)")
     if motion == "running":
         try:  # the gait formulas' own range (flight phase must exist, step frequency ≤ 320/min)
-            running_timing(settings.speed_mps, stature or model_data.stature_m, settings.level, settings.level2,
-                           settings.step_length_m)
+            settings.timing(stature or model_data.stature_m)
         except InputError as error:
+            if settings.flight_time_s is not None and str(error).startswith("flight_time_s"):
+                c.fail("settings.flight_time_s", raw["flight_time_s"], str(error).split(": ", 1)[1])
             c.fail("settings.speed_mps", raw["speed_mps"], f"outside the running gait formulas' range ({error})")
 
     # [model]

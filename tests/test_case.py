@@ -24,7 +24,7 @@ point_m = [0.0, 0.0, -0.08]
 weight_N = 18.52
 '''
 WALKING = (CASES / "walking_1.2.toml").read_text()
-RUNNING_FIELDS = ("speed_mps, level, level2, foot_offset_m, step_length_m, formulation, path_radius_m, turn, "
+RUNNING_FIELDS = ("speed_mps, level, level2, foot_offset_m, step_length_m, flight_time_s, formulation, path_radius_m, turn, "
                   "friction_coefficient, clearance_m, flight_wrench_tolerance_bw, contact_sag_m, torque_weight, "
                   "impulse_weight, impact_fraction, no_slip, num_control_points, points_per_interval, freeze_set, "
                   "objective_scale, arm_leg_coupling, yaw_weight")
@@ -87,6 +87,8 @@ BAD = [
      "solver.stages = ['optimal', 'fast']: allowed: a list of distinct 'feasible', 'optimal' (in solve order)"),
     ("solver time limit", GOOD + '[solver]\ntime_limit_s = 0\n',
      "solver.time_limit_s = 0: allowed time_limit_s > 0 s (wall time per stage)"),
+    ("flight time beyond the step", GOOD.replace("[settings]", "[settings]\nflight_time_s = 0.5", 1),
+     "settings.flight_time_s = 0.5: allowed 0 < flight_time_s < step time 0.3826 s"),
     ("solver polish", GOOD + '[solver]\npolish = "yes"\n', "solver.polish = 'yes': allowed: true or false"),
     ("motion", GOOD.replace('"running"', '"hopping"', 1),
      "motion = 'hopping': allowed values are 'running', 'walking'"),

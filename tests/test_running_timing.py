@@ -42,3 +42,12 @@ def test_bad_input_is_refused(kwargs, message):
     with pytest.raises(InputError) as error:
         running_timing(body_height_m=THESIS_HEIGHT_M, **kwargs)
     assert str(error.value) == message
+
+
+def test_a_given_flight_time_replaces_eq_7_3():
+    eq = running_timing(4.0, 1.77)
+    given = running_timing(4.0, 1.77, flight_time_override_s=0.125)
+    assert (given.step_length_m, given.step_time_s) == (eq.step_length_m, eq.step_time_s)
+    assert given.flight_time_s == 0.125 and given.support_time_s == pytest.approx(eq.step_time_s - 0.125)
+    with pytest.raises(InputError, match=r"^flight_time_s = 0.5: allowed 0 < flight_time_s < step time 0.3710 s$"):
+        running_timing(4.0, 1.77, flight_time_override_s=0.5)

@@ -49,9 +49,12 @@ def flight_time_s(step_frequency_per_min: float, level2: float = 0.0001) -> floa
 
 
 def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
-                   level2: float = 0.0001, step_length_override_m: float | None = None) -> RunningTiming:
+                   level2: float = 0.0001, step_length_override_m: float | None = None,
+                   flight_time_override_s: float | None = None) -> RunningTiming:
     """Step length from Eq 7.1 (or ``step_length_override_m``, e.g. a measured one: thesis ch. 9's
-    slow jog, 0.889 m at 2.35 m/s), step time sl/v, flight time from the step frequency (Eq 7.3)."""
+    slow jog, 0.889 m at 2.35 m/s), step time sl/v, flight time from the step frequency (Eq 7.3;
+    or ``flight_time_override_s``, e.g. a measured one — Eq 7.3 gives ≈ 0.10 s at 4-5 m/s, where
+    runners fly 0.11-0.14 s)."""
     if not speed_mps > 0:
         raise InputError(f"speed_mps = {speed_mps}: must be > 0 m/s")
     if not -0.001 <= level <= 0.001:
@@ -62,6 +65,11 @@ def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
     if not sl > 0:
         raise InputError(f"step_length_m = {sl}: must be > 0 m")
     t_step = sl / speed_mps
+    if flight_time_override_s is not None:
+        if not 0.0 < flight_time_override_s < t_step:
+            raise InputError(f"flight_time_s = {flight_time_override_s}: allowed 0 < flight_time_s < "
+                             f"step time {t_step:.4f} s")
+        return RunningTiming(speed_mps, sl, t_step, flight_time_override_s)
     t_flight = flight_time_s(60.0 / t_step, level2)
     if not 0.0 < t_flight < t_step:
         raise InputError(f"speed_mps = {speed_mps}: gives flight time {t_flight:.4f} s outside "

@@ -65,6 +65,7 @@ class RunningSettings:
     level2: float = 0.0001
     foot_offset_m: float = 0.01          # D_f: each foot's centre line from the running line
     step_length_m: float | None = None   # None: Eq 7.1 from the speed; given: the flight time follows from it
+    flight_time_s: float | None = None   # None: Eq 7.3 from the step frequency; given: e.g. a measured one
     formulation: str = "step"            # "step": symmetric step (thesis 7.6); "stride": right + left step, periodic
     path_radius_m: float = math.inf      # running line's radius (stride only; inf: straight)
     turn: str = "left"                   # "left" (counter-clockwise) or "right" around the marker
@@ -82,6 +83,12 @@ class RunningSettings:
     objective_scale: float = 1e-4
     arm_leg_coupling: bool = False       # thesis Eq 10.3: each arm swings with the opposite leg
     yaw_weight: float = 0.0              # w_Y of Eq 10.2d on ∫(M_z/(W·L))² dt over support (0: no yaw goal)
+
+    def timing(self, stature_m: float) -> RunningTiming:
+        """The gait timing of these settings for a runner of ``stature_m`` (thesis Eqs 7.1-7.3, or
+        the given step length and flight time)."""
+        return running_timing(self.speed_mps, stature_m, self.level, self.level2, self.step_length_m,
+                              self.flight_time_s)
 
 
 @dataclass
@@ -182,8 +189,7 @@ def build_running_step(model: HumanModel, settings: RunningSettings,
     if settings.formulation != "step" or math.isfinite(settings.path_radius_m):
         raise InputError("build_running_step is the straight symmetric step: use build_running_stride for "
                          f"formulation = {settings.formulation!r}, path_radius_m = {settings.path_radius_m}")
-    timing = running_timing(settings.speed_mps, model.stature_m, settings.level, settings.level2,
-                            settings.step_length_m)
+    timing = settings.timing(model.stature_m)
     t1, t2, t_s, T = timing.phase_boundaries_s()
     knots = phase_knots([0.0, t1, t2, t_s, T], settings.num_control_points, "the running step")
     motion = BsplineMotion(settings.num_control_points, T, interior_knots_s=knots)

@@ -30,7 +30,6 @@ from drake_runner.dynamics.grid_evaluator import GridEvaluator
 from drake_runner.dynamics.loads import PointLoad
 from drake_runner.gait.footprint import Footprint
 from drake_runner.gait.path import RunningPath
-from drake_runner.gait.running_timing import running_timing
 from drake_runner.gait.step import GaitStep, step_variable_bounds
 from drake_runner.gait.template import gait_template, running_leg_pattern_deg
 from drake_runner.model.human import HumanModel
@@ -98,8 +97,7 @@ def stride_footprints(model: HumanModel, path: RunningPath, step_length_m: float
 
 
 def build_running_stride(model: HumanModel, settings: RunningSettings, loads: list[PointLoad] = ()) -> RunningStride:
-    timing = running_timing(settings.speed_mps, model.stature_m, settings.level, settings.level2,
-                            settings.step_length_m)
+    timing = settings.timing(model.stature_m)
     path = RunningPath(settings.path_radius_m, settings.turn)
     t1, t2, t_s, T = timing.phase_boundaries_s()
     bounds = [0.0, t1, t2, t_s, T, T + t1, T + t2, T + t_s, 2 * T]
