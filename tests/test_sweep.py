@@ -98,26 +98,29 @@ def test_a_model_or_subject_field_can_be_swept(tmp_path):
 
 
 def test_warm_sweep_in_two_processes(running_3_0_dir, tmp_path, capsys):
+    """Two chains in two processes; a chain's second value starts from its first value's solution.
+    The values relax the torque limits, so every start is feasible (a speed chain can land in a poor
+    local optimum and stall there: measured 3.0 → 3.05 → 3.1 m/s)."""
     out = tmp_path / "sweep"
-    assert main(["sweep", str(CASE), "--param", "speed_mps=3.05,3.1,3.15", "--out", str(out), "--jobs", "2",
-                 "--warm-from", str(running_3_0_dir)]) == 0
+    assert main(["sweep", str(CASE), "--param", "model.torque_scale=1.05,1.1,1.15", "--out", str(out),
+                 "--jobs", "2", "--warm-from", str(running_3_0_dir)]) == 0
     err = capsys.readouterr().err
-    assert "3 value(s) of speed_mps in 2 chain(s) on 2 process(es)" in err
+    assert "3 value(s) of model.torque_scale in 2 chain(s) on 2 process(es)" in err
     rows = _rows(out)
-    assert [float(r["speed_mps"]) for r in rows] == [3.05, 3.1, 3.15]
-    # chains [3.05, 3.1] and [3.15]: 3.1 is warm-started from its chain's 3.05 solution
-    assert [r["start"] for r in rows] == ["warm from running_3.0", "warm from running_3.0 speed_mps=3.05",
+    assert [float(r["model.torque_scale"]) for r in rows] == [1.05, 1.1, 1.15]
+    # chains [1.05, 1.1] and [1.15]: 1.1 is warm-started from its chain's 1.05 solution
+    assert [r["start"] for r in rows] == ["warm from running_3.0", "warm from running_3.0 model.torque_scale=1.05",
                                           "warm from running_3.0"]
     for row in rows:
-        assert row["converged"] == "True"
-        assert f"speed_mps={float(row['speed_mps'])}: optimal (snopt" in err
+        scale = float(row["model.torque_scale"])
+        assert row["converged"] == "True" and f"model.torque_scale={scale}: optimal (snopt" in err
         solution = GaitSolution.load(out / row["dir"])
         s = solution.summary
-        assert solution.converged and s["start"].startswith("warm") and s["speed_mps"] == float(row["speed_mps"])
+        assert solution.converged and s["start"].startswith("warm") and s["case"]["model"]["torque_scale"] == scale
         assert float(row["objective"]) == s["objective"] and float(row["wall_time_s"]) == s["wall_time_s"]
         assert float(row["peak_knee_torque_Nm"]) == s["peak_knee_torque_Nm"]
     table = (out / "summary.md").read_text()
-    assert table.count("| yes |") == 3 and "| speed_mps_3.05 |" in table and "| speed_mps_3.15 |" in table
+    assert table.count("| yes |") == 3 and "| torque_scale_1.05 |" in table and "| torque_scale_1.15 |" in table
 
 
 def test_sweep_on_a_dask_local_cluster(running_3_0_dir, tmp_path, capsys):
