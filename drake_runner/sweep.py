@@ -3,8 +3,8 @@
 The values are split into contiguous chains, one per worker (split first at the seed's value when
 it lies inside the range). Each chain starts from the seed (a solved results directory given as
 ``warm_from``; without one its first value is a cold start) at the end nearest the seed's value and
-walks away from it; every next value is warm-started from the last
-converged solution of its chain (``GaitStudy.solve(x0=...)``), or from the seed if none converged.
+walks away from it; every next value is warm-started from the last converged solution of its
+chain (``GaitStudy.solve(x0=...)``), or from the seed if none converged.
 
 Workers are processes (``concurrent.futures.ProcessPoolExecutor``) or, given ``scheduler``, the
 workers of a Dask distributed cluster (the optional ``dask`` extra). Workers solve and return the
