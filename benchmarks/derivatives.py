@@ -10,6 +10,8 @@ Measures, with the running freeze set (33 active DOFs) and the default running s
   directions exactly as ``GridEvaluator`` seeds them;
 - all path constraints' values per sample and their full Jacobian per sample (the running problem's
   evaluator with and without Jacobian plus every constraint family's rows, divided by the samples);
+- how many path-constraint Jacobian entries the solver is told can be non-zero (the sparsity
+  pattern) out of the dense rows × control-point blocks of the per-sample bindings;
 - a profile of one ``WholeBodyDynamics.evaluate`` split into its parts (kinematics, force elements,
   inverse dynamics, GRF steps 1 and 2, tracked points, COM), in double and in AutoDiff, and the
   gradient extraction / chain rule that ``GridEvaluator`` adds.
@@ -164,6 +166,9 @@ def main():
     t_eval_jac = median_us(lambda: all_constraints(True, False), reps) / ns
     t_jac = median_us(lambda: all_constraints(True), reps) / ns
     num_rows = sum(len(c.stacked_bounds()[0]) for c in problem.path_constraints)
+    bindings = problem.build_program(with_goals=False)[0].generic_constraints()
+    nnz_declared = sum(len(b.evaluator().gradient_sparsity_pattern()) for b in bindings)
+    nnz_dense = sum(b.evaluator().num_outputs() * b.evaluator().num_vars() for b in bindings)
 
     # 5. Profile of one evaluate.
     prof_ad = profile(dynamics, ad_args, R)
@@ -189,6 +194,8 @@ def main():
     print(f"{'call':<{width}}  {'µs':>10}  {'× ID':>8}")
     for name, us in rows:
         print(f"{name:<{width}}  {us:10.1f}  {us / t_id:8.1f}")
+    print(f"\npath-constraint Jacobian entries declared to the solver: {nnz_declared} of {nnz_dense} "
+          f"over the samples' control points ({100 * nnz_declared / nnz_dense:.0f} %)")
     print()
     print("profile of one WholeBodyDynamics.evaluate (µs per call; share of the total)")
     tot_ad, tot_d = sum(prof_ad.values()), sum(prof_d.values())
@@ -208,6 +215,8 @@ def main():
         "jacobian_us_per_sample": round(t_jac, 2),
         "ratio": round(t_jac / t_id, 1),
         "num_samples": ns,
+        "jacobian_nonzeros_declared": nnz_declared,
+        "jacobian_entries_dense": nnz_dense,
         "num_active": int(ev.num_active),
         "num_directions": 3 * int(ev.num_active),
         "profile_autodiff_us": {k: round(v, 1) for k, v in prof_ad.items()},

@@ -37,6 +37,7 @@ class PredictionProblem:
     x_upper: np.ndarray | None = None                             # (joint limits: convex hull)
     bound_labels: list[str] | None = None
     objective_scale: float = 1.0                                  # solver sees goals × this
+    _jacobian_patterns: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def num_variables(self) -> int:
@@ -50,7 +51,7 @@ class PredictionProblem:
             prog.AddBoundingBoxConstraint(self.x_lower, self.x_upper, x)
         for c in self.linear_constraints:
             prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
-        add_grid_constraints(prog, self.evaluator, x, self.path_constraints)
+        add_grid_constraints(prog, self.evaluator, x, self.path_constraints, self._jacobian_patterns)
         if with_goals:
             for goal in self.goals:
                 add_grid_cost(prog, self.evaluator, x, _Scaled(goal, self.objective_scale))

@@ -16,7 +16,10 @@ Definitions (angles in degrees, world frame x forward, y left, z up):
   [0, 2T), uniform). ``*_phase_deg`` is the thorax's (or the shoulder line's) phase minus the
   pelvis's, wrapped to (−180°, 180°]: ±180° is counter-rotation, 0° rotating together. The Pearson
   correlation of the two signals (means removed) tells the same thing with one number: −1 counter,
-  +1 together.
+  +1 together. Neither says how much the thorax turns: ``pelvis_thorax_yaw_gain`` is the
+  least-squares slope of thorax yaw on pelvis yaw (means removed), the degrees the thorax follows
+  per degree of pelvis yaw (≈ 0.5 with the arms frozen; ≤ 0 for counter-rotation; near 0 also
+  when the thorax hardly turns, where phase and correlation of a few degrees mean little).
 - arm swing: each arm's sagittal direction a = (p_elbow − p_shoulder)·e_x and each thigh's
   l = (p_knee − p_hip)·e_x (m); the thesis's Eq 10.3 asks a_left·l_right ≥ 0 and
   a_right·l_left ≥ 0. ``arm_same_leg_correlation`` is corr(a_right, l_right) (the left is its
@@ -50,6 +53,7 @@ class UpperBodyMetrics:
     shoulder_yaw_range_deg: float
     trunk_twist_range_deg: float              # thorax yaw − pelvis yaw, max − min
     pelvis_thorax_yaw_correlation: float
+    pelvis_thorax_yaw_gain: float             # slope of thorax yaw on pelvis yaw, deg/deg
     pelvis_thorax_yaw_phase_deg: float
     pelvis_shoulder_yaw_phase_deg: float
     shoulder_flexion_range_deg: float
@@ -83,6 +87,13 @@ def phase_difference_deg(a: np.ndarray, b: np.ndarray) -> float:
 def correlation(a: np.ndarray, b: np.ndarray) -> float:
     a, b = np.asarray(a, float) - np.mean(a), np.asarray(b, float) - np.mean(b)
     denominator = np.sqrt(np.sum(a * a) * np.sum(b * b))
+    return float(np.sum(a * b) / denominator) if denominator > 0 else float("nan")
+
+
+def regression_slope(a: np.ndarray, b: np.ndarray) -> float:
+    """Least-squares slope of ``b`` on ``a`` (means removed)."""
+    a, b = np.asarray(a, float) - np.mean(a), np.asarray(b, float) - np.mean(b)
+    denominator = np.sum(a * a)
     return float(np.sum(a * b) / denominator) if denominator > 0 else float("nan")
 
 
@@ -177,6 +188,7 @@ def upper_body_metrics(solution, step=None, model=None) -> UpperBodyMetrics:
         shoulder_yaw_range_deg=float(np.degrees(np.ptp(pk["shoulder_yaw"]))),
         trunk_twist_range_deg=float(np.degrees(np.ptp(twist))),
         pelvis_thorax_yaw_correlation=correlation(pk["pelvis_yaw"], pk["thorax_yaw"]),
+        pelvis_thorax_yaw_gain=regression_slope(pk["pelvis_yaw"], pk["thorax_yaw"]),
         pelvis_thorax_yaw_phase_deg=phase_difference_deg(pk["thorax_yaw"], pk["pelvis_yaw"]),
         pelvis_shoulder_yaw_phase_deg=phase_difference_deg(pk["shoulder_yaw"], pk["pelvis_yaw"]),
         shoulder_flexion_range_deg=float(np.ptp(shoulder)),

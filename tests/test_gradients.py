@@ -121,7 +121,8 @@ def _binding_columns(binding, xvars):
 
 def test_drake_program_wrapper(step, x0):
     """Drake's view of the constraints and costs: one binding per grid sample stacking the rows of
-    every family at that sample, over that sample's control points; float Eval is the value path,
+    every family at that sample, over that sample's control points, its declared sparsity pattern
+    covering every non-zero of the Jacobian (at x0, not a probe point); float Eval is the value path,
     AutoDiff Eval carries the exact Jacobian (also through a non-identity seed, J·dx)."""
     problem = step.problem
     ev = problem.evaluator
@@ -145,6 +146,12 @@ def test_drake_program_wrapper(step, x0):
         out = e.Eval(InitializeAutoDiff(x0[cols]).reshape(-1))
         assert np.allclose(ExtractValue(out).reshape(-1), value, rtol=0, atol=1e-12)
         assert np.allclose(ExtractGradient(out), J_k[:, order], rtol=0, atol=1e-10)
+        declared = np.zeros(J_k.shape, dtype=bool)      # the sparsity the solver is told
+        rows_, cols_ = zip(*e.gradient_sparsity_pattern())
+        declared[list(rows_), order[list(cols_)]] = True
+        outside = np.max(np.abs(J_k[~declared]), initial=0.0)   # round-off only (≈ 1e-18)
+        assert outside <= 1e-12 * max(1.0, np.abs(J_k).max()), "Jacobian entry outside the declared pattern"
+        assert declared.mean() < 0.9 or len(cols) < 3 * ev.num_active
         seed = rng.standard_normal((len(cols), 3))
         out = e.Eval(InitializeAutoDiff(x0[cols], seed).reshape(-1))
         assert np.allclose(ExtractGradient(out), J_k[:, order] @ seed, rtol=1e-12, atol=1e-9)

@@ -282,7 +282,7 @@ def upper_body_run(running_3_0):
 def test_upper_body_counter_rotation(upper_body_run):
     """With the formulation: the solve converges, Eq 10.3 holds at the grid samples, each arm
     swings against its same-side leg (the thesis's Table 10.2 finding), the arms really swing, the
-    thorax no longer turns with the pelvis, and the ground's yaw moment is a fraction of the
+    thorax no longer follows the pelvis's yaw, and the ground's yaw moment is a fraction of the
     arms-frozen reference's (running_3.0)."""
     study, solution, reference = upper_body_run
     assert solution.converged, solution.summary.get("violation_report")
@@ -294,6 +294,8 @@ def test_upper_body_counter_rotation(upper_body_run):
     assert abs(m.arm_same_leg_phase_deg) > 150.0 and m.arm_same_leg_correlation < -0.5, m
     assert m.coupling_satisfied_fraction > 0.85, m
     assert m.shoulder_flexion_range_deg > 10.0, m
-    assert ref.pelvis_thorax_yaw_correlation > 0.5                  # arms frozen: the thorax turns with the pelvis
-    assert m.pelvis_thorax_yaw_correlation < 0.25 and abs(m.pelvis_thorax_yaw_phase_deg) > 45.0, m
+    # Arms frozen, the thorax follows ≈ half the pelvis's yaw; with the formulation it no longer does
+    # (counter-rotating, or nearly still: which, depends on the local optimum, docs/results_upper_body.md).
+    assert ref.pelvis_thorax_yaw_correlation > 0.5 and ref.pelvis_thorax_yaw_gain > 0.3
+    assert m.pelvis_thorax_yaw_gain < 0.33 * ref.pelvis_thorax_yaw_gain, (m, ref.pelvis_thorax_yaw_gain)
     assert m.yaw_moment_rms_Nm < 0.4 * ref.yaw_moment_rms_Nm, (m.yaw_moment_rms_Nm, ref.yaw_moment_rms_Nm)

@@ -153,10 +153,37 @@ def _drake_function(fn):
     return wrapped
 
 
-def add_grid_constraints(prog, evaluator: GridEvaluator, x_vars, constraints: list[GridConstraint]) -> list:
+PATTERN_PROBES = 3        # random points at which a sample's Jacobian structure is probed
+PATTERN_PROBE_SCALE = 0.5  # standard deviation of the probe control points (rad or m)
+
+
+def jacobian_pattern(rows, num_active: int, num_columns: int, seed: int) -> np.ndarray:
+    """Which entries of a sample's Jacobian can be non-zero: (num_rows × num_columns) bool.
+
+    ``rows(x_k, True)`` gives the rows and Jacobian over x_k (``num_active`` coordinates × their
+    control points, row-major). A row depends on a coordinate if any of its columns is non-zero at
+    any of ``PATTERN_PROBES`` random points (the rows are smooth, without branches, so a structural
+    dependence cannot vanish at random points); the pattern then holds all of that coordinate's
+    columns. Rows of one foot's points, or of a swing leg's joint torques, do not depend on the
+    other limbs: in the running step half of the dense entries are structurally zero."""
+    rng = np.random.default_rng(seed)
+    per = num_columns // num_active
+    depends = None
+    for _ in range(PATTERN_PROBES):
+        _, J = rows(PATTERN_PROBE_SCALE * rng.standard_normal(num_columns), True)
+        d = np.any(J.reshape(len(J), num_active, per) != 0, axis=2)
+        depends = d if depends is None else depends | d
+    return np.repeat(depends, per, axis=1)
+
+
+def add_grid_constraints(prog, evaluator: GridEvaluator, x_vars, constraints: list[GridConstraint],
+                         patterns: dict[tuple, np.ndarray] | None = None) -> list:
     """Add path constraints to ``prog``: one binding per grid sample holding the rows of every
     family at that sample, over only the control points the sample depends on (the B-spline's
-    local support), so the solver sees the sparsity and pays one Python call per sample."""
+    local support), with the Jacobian's structural sparsity declared (``jacobian_pattern``), so
+    the solver factorises only the entries that exist and pays one Python call per sample.
+    ``patterns`` caches them (by sample and constraint objects) between programs built from one problem."""
+    patterns = {} if patterns is None else patterns
     bindings = []
     for k in range(evaluator.grid.num_samples):
         families = [c for c in constraints if k in set(map(int, c.samples))]
@@ -171,8 +198,14 @@ def add_grid_constraints(prog, evaluator: GridEvaluator, x_vars, constraints: li
         lo = np.concatenate([c.bounds(k)[0] for c in families])
         hi = np.concatenate([c.bounds(k)[1] for c in families])
         groups = ", ".join(c.group for c in families)
-        bindings.append(prog.AddConstraint(_drake_function(rows), lo, hi, x_vars[evaluator.sample_variables(k)],
-                                           description=f"t={evaluator.grid.times_s[k]:.4f}s: {groups}"))
+        variables = evaluator.sample_variables(k)
+        key = (k, tuple(id(c) for c in families))
+        if key not in patterns:
+            patterns[key] = jacobian_pattern(rows, evaluator.num_active, len(variables), seed=k)
+        binding = prog.AddConstraint(_drake_function(rows), lo, hi, x_vars[variables],
+                                     description=f"t={evaluator.grid.times_s[k]:.4f}s: {groups}")
+        binding.evaluator().SetGradientSparsityPattern(list(zip(*map(np.ndarray.tolist, np.nonzero(patterns[key])))))
+        bindings.append(binding)
     return bindings
 
 
