@@ -130,6 +130,7 @@ def test_drake_program_wrapper(step, x0):
     bindings = prog.generic_constraints()
     rng = np.random.default_rng(1)
     seen_groups = set()
+    declared_entries = []
     for binding in bindings:
         t = float(binding.evaluator().get_description().split("s:")[0][2:])
         k = ev.grid.index_of(t, tol=1e-4)
@@ -151,7 +152,7 @@ def test_drake_program_wrapper(step, x0):
         declared[list(rows_), order[list(cols_)]] = True
         outside = np.max(np.abs(J_k[~declared]), initial=0.0)   # round-off only (≈ 1e-18)
         assert outside <= 1e-12 * max(1.0, np.abs(J_k).max()), "Jacobian entry outside the declared pattern"
-        assert declared.mean() < 0.9 or len(cols) < 3 * ev.num_active
+        declared_entries += [declared.sum(), declared.size]
         seed = rng.standard_normal((len(cols), 3))
         out = e.Eval(InitializeAutoDiff(x0[cols], seed).reshape(-1))
         assert np.allclose(ExtractGradient(out), J_k[:, order] @ seed, rtol=1e-12, atol=1e-9)
@@ -159,6 +160,7 @@ def test_drake_program_wrapper(step, x0):
         hi = np.concatenate([c.bounds(k)[1] for c in families])
         assert np.array_equal(e.lower_bound(), lo) and np.array_equal(e.upper_bound(), hi)
     assert seen_groups == EXPECTED_FAMILIES[step.motion]
+    assert sum(declared_entries[::2]) < 0.8 * sum(declared_entries[1::2])   # the solver sees real sparsity (measured 50-52 %)
 
     costs = prog.generic_costs()
     assert [b.evaluator().get_description() for b in costs] == [g.name for g in problem.goals]
