@@ -84,17 +84,21 @@ def phase_difference_deg(a: np.ndarray, b: np.ndarray) -> float:
     return 180.0 if d == -180.0 else float(d)
 
 
-def correlation(a: np.ndarray, b: np.ndarray) -> float:
+def _centred_moments(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """Σaa, Σbb, Σab of the two signals with their means removed."""
     a, b = np.asarray(a, float) - np.mean(a), np.asarray(b, float) - np.mean(b)
-    denominator = np.sqrt(np.sum(a * a) * np.sum(b * b))
-    return float(np.sum(a * b) / denominator) if denominator > 0 else float("nan")
+    return float(np.sum(a * a)), float(np.sum(b * b)), float(np.sum(a * b))
+
+
+def correlation(a: np.ndarray, b: np.ndarray) -> float:
+    aa, bb, ab = _centred_moments(a, b)
+    return float(ab / np.sqrt(aa * bb)) if aa * bb > 0 else float("nan")
 
 
 def regression_slope(a: np.ndarray, b: np.ndarray) -> float:
     """Least-squares slope of ``b`` on ``a`` (means removed)."""
-    a, b = np.asarray(a, float) - np.mean(a), np.asarray(b, float) - np.mean(b)
-    denominator = np.sum(a * a)
-    return float(np.sum(a * b) / denominator) if denominator > 0 else float("nan")
+    aa, _, ab = _centred_moments(a, b)
+    return ab / aa if aa > 0 else float("nan")
 
 
 def _period(solution) -> slice:

@@ -177,12 +177,13 @@ def jacobian_pattern(rows, num_active: int, num_columns: int, seed: int) -> np.n
 
 
 def add_grid_constraints(prog, evaluator: GridEvaluator, x_vars, constraints: list[GridConstraint],
-                         patterns: dict[tuple, np.ndarray] | None = None) -> list:
+                         patterns: dict[tuple, list] | None = None) -> list:
     """Add path constraints to ``prog``: one binding per grid sample holding the rows of every
     family at that sample, over only the control points the sample depends on (the B-spline's
     local support), with the Jacobian's structural sparsity declared (``jacobian_pattern``), so
     the solver factorises only the entries that exist and pays one Python call per sample.
-    ``patterns`` caches them (by sample and constraint objects) between programs built from one problem."""
+    ``patterns`` caches them as (row, column) pairs, by sample and constraint objects, between
+    programs built from one problem."""
     patterns = {} if patterns is None else patterns
     bindings = []
     for k in range(evaluator.grid.num_samples):
@@ -201,10 +202,11 @@ def add_grid_constraints(prog, evaluator: GridEvaluator, x_vars, constraints: li
         variables = evaluator.sample_variables(k)
         key = (k, tuple(id(c) for c in families))
         if key not in patterns:
-            patterns[key] = jacobian_pattern(rows, evaluator.num_active, len(variables), seed=k)
+            pattern = jacobian_pattern(rows, evaluator.num_active, len(variables), seed=k)
+            patterns[key] = list(zip(*map(np.ndarray.tolist, np.nonzero(pattern))))
         binding = prog.AddConstraint(_drake_function(rows), lo, hi, x_vars[variables],
                                      description=f"t={evaluator.grid.times_s[k]:.4f}s: {groups}")
-        binding.evaluator().SetGradientSparsityPattern(list(zip(*map(np.ndarray.tolist, np.nonzero(patterns[key])))))
+        binding.evaluator().SetGradientSparsityPattern(patterns[key])
         bindings.append(binding)
     return bindings
 
