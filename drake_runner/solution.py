@@ -194,6 +194,14 @@ class GaitSolution:
         summary["peak_grf_bw"] = {k: v / body_weight for k, v in summary["peak_grf_N"].items()}
         spine = sum(q_all[:, names.index(name)] for name in SPINE_BENDS)
         summary["mean_spine_flexion_deg"] = float(np.degrees(np.mean(spine)))   # walking paper Figs 18-21
+        context = model.plant.CreateDefaultContext()
+        lean = []
+        for q_k in q_all:
+            model.plant.SetPositions(context, q_k)
+            lean.append(model.trunk_lean_rad(context))
+        lean = np.degrees(lean)
+        summary["trunk_lean_deg"] = {"mean": float(np.mean(lean)), "min": float(np.min(lean)),
+                                     "max": float(np.max(lean))}
         if not converged:
             from drake_runner.problem import format_violation_report
 

@@ -27,6 +27,8 @@ def case_row(label: str, summary: dict[str, Any]) -> dict[str, Any]:
     row.update({f"peak_grf_{c}_bw": summary["peak_grf_bw"][c] for c in GRF_COMPONENTS})
     if "mean_spine_flexion_deg" in summary:
         row["mean_spine_flexion_deg"] = summary["mean_spine_flexion_deg"]
+    if "trunk_lean_deg" in summary:
+        row["mean_trunk_lean_deg"] = summary["trunk_lean_deg"]["mean"]
     row["converged"] = bool(summary["converged"])
     row["wall_time_s"] = summary["wall_time_s"]
     return row

@@ -61,3 +61,25 @@ def test_inverse_dynamics_at_rest_is_body_weight(standing):
     assert tau[2] == pytest.approx(weight, rel=1e-12)
     assert abs(tau[0]) < 1e-9 and abs(tau[1]) < 1e-9
     assert np.allclose(plant.gravity_field().gravity_vector(), [0, 0, -9.81])
+
+
+def test_trunk_lean_is_the_thorax_angle_from_vertical_along_the_heading(standing):
+    """Zero standing; a spine bend and a pelvis pitch add to it; it does not change when the body
+    turns to another heading, and a sideways bend alone does not count as lean."""
+    model, _ = standing
+    context = model.plant.CreateDefaultContext()
+
+    def lean_deg(**coordinates):
+        q = model.standing_positions()
+        for name, value in coordinates.items():
+            q[model.index(name)] += value
+        model.plant.SetPositions(context, q)
+        return np.degrees(model.trunk_lean_rad(context))
+
+    assert abs(lean_deg()) < 1e-9
+    assert lean_deg(spine1_bend=0.2) == pytest.approx(np.degrees(0.2), abs=1e-9)
+    assert lean_deg(spine1_bend=0.1, spine3_bend=0.1) == pytest.approx(np.degrees(0.2), abs=1e-9)
+    assert lean_deg(spine2_bend=-0.1) == pytest.approx(-np.degrees(0.1), abs=1e-9)
+    assert lean_deg(base_pitch=0.1, spine1_bend=0.1) == pytest.approx(np.degrees(0.2), abs=1e-9)
+    assert lean_deg(base_yaw=1.2, spine1_bend=0.2) == pytest.approx(np.degrees(0.2), abs=1e-9)
+    assert abs(lean_deg(spine1_tilt=0.2)) < 1e-9 and abs(lean_deg(base_roll=0.2)) < 1e-9

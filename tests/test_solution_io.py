@@ -63,6 +63,13 @@ def test_summary_is_honest_and_complete(solution):
                                     "point_m": [-0.15, 0.0, 0.14]}]
     assert s["objective"] == pytest.approx(sum(s["objective_terms"].values()))
     assert s["peak_knee_torque_Nm"] == pytest.approx(np.max(np.abs(solution.tau[:, [38, 45]])))
+    # On a straight path without sideways tilt the thorax's lean is the pelvis pitch plus the
+    # spine's bends (the template's trunk: 4.0° forward).
+    sagittal = np.degrees(solution.q_of("base_pitch") + solution.spine_flexion_rad())
+    lean = s["trunk_lean_deg"]
+    assert lean["min"] <= lean["mean"] <= lean["max"]
+    assert lean["mean"] == pytest.approx(np.mean(sagittal), abs=0.5) and lean["mean"] > 1.0
+    assert lean["max"] == pytest.approx(np.max(sagittal), abs=0.5)
     json.dumps(s, allow_nan=False)
 
 

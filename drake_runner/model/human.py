@@ -156,6 +156,18 @@ class HumanModel:
             context, body.body_frame(), point.p_BC.reshape(3, 1), self.plant.world_frame()
         ).ravel()
 
+    def trunk_lean_rad(self, context) -> float:
+        """Forward lean of the thorax in the world for the positions in ``context``, rad: the angle
+        of the thorax's long (z) axis from vertical in the vertical plane of the pelvis's heading
+        (its x axis projected on the ground), + forward. Zero standing; the spine's bend joints and
+        the pelvis's pitch both add to it."""
+        R_WT = self.plant.GetBodyByName("thorax").body_frame().CalcRotationMatrixInWorld(context).matrix()
+        R_WP = self.plant.GetBodyByName("pelvis").body_frame().CalcRotationMatrixInWorld(context).matrix()
+        heading_W = np.array([R_WP[0, 0], R_WP[1, 0], 0.0])
+        heading_W /= np.linalg.norm(heading_W)
+        z_T = R_WT[:, 2]
+        return float(np.arctan2(z_T @ heading_W, z_T[2]))
+
     # -- viewing -------------------------------------------------------------------------------
     def build_diagram(self, meshcat=None):
         """Build (once) the diagram of a model made with ``with_scene_graph=True``; with ``meshcat``, a
