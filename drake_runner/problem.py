@@ -12,6 +12,9 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_runner.constraints.base import (GridConstraint, Violation, add_grid_constraints,
                                            add_grid_cost, excess_over_bounds)
+from drake_runner.constraints.limits import TorqueLimits
+from drake_runner.constraints.torque_variables import add_torque_variables
+from drake_runner.costs.effort import TorqueEffort
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 
@@ -43,18 +46,31 @@ class PredictionProblem:
     def num_variables(self) -> int:
         return self.evaluator.num_variables
 
-    def build_program(self, with_goals: bool) -> tuple[MathematicalProgram, np.ndarray]:
-        """The program over x; ``with_goals=False`` is the seeds' first stage (constant objective)."""
+    def build_program(self, with_goals: bool, x0: np.ndarray | None = None,
+                      torque_variables: bool = False) -> tuple[MathematicalProgram, np.ndarray]:
+        """The program over x, started at ``x0`` if given; ``with_goals=False`` is the seeds' first
+        stage (constant objective). ``torque_variables`` (with goals): the joint torques become
+        variables bounded by the torque limits, the torque effort a quadratic cost in them
+        (``constraints.torque_variables``); x stays the first variables."""
         prog = MathematicalProgram()
         x = prog.NewContinuousVariables(self.num_variables, "P")
+        if x0 is not None:
+            prog.SetInitialGuess(x, x0)
         if self.x_lower is not None:
             prog.AddBoundingBoxConstraint(self.x_lower, self.x_upper, x)
         for c in self.linear_constraints:
             prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
-        add_grid_constraints(prog, self.evaluator, x, self.path_constraints, self._jacobian_patterns)
-        if with_goals:
-            for goal in self.goals:
-                add_grid_cost(prog, self.evaluator, x, _Scaled(goal, self.objective_scale))
+        constraints, goals = self.path_constraints, self.goals if with_goals else []
+        limits = [c for c in constraints if isinstance(c, TorqueLimits)]
+        if torque_variables and goals and len(limits) == 1:
+            efforts = [g for g in goals if isinstance(g, TorqueEffort)]
+            add_torque_variables(prog, self.evaluator, x, limits[0], efforts, self.objective_scale, x0,
+                                 self._jacobian_patterns)
+            constraints = [c for c in constraints if c is not limits[0]]
+            goals = [g for g in goals if not isinstance(g, TorqueEffort)]
+        add_grid_constraints(prog, self.evaluator, x, constraints, self._jacobian_patterns)
+        for goal in goals:
+            add_grid_cost(prog, self.evaluator, x, _Scaled(goal, self.objective_scale))
         return prog, x
 
     def objective_terms(self, x: np.ndarray) -> dict[str, float]:

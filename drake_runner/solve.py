@@ -1,7 +1,9 @@
 """The seeds' two-stage solve: a feasible point under a constant objective, then the optimum from it.
 
-SNOPT by default, IPOPT selectable, both from the drake wheel. Progress (stage, evaluation count,
-objective, worst violation, elapsed) is printed at most once per ``progress_period_s``.
+SNOPT by default, IPOPT selectable, both from the drake wheel; IPOPT's stages with goals solve the
+transcription with joint torques as variables (``constraints.torque_variables``). Progress (stage,
+evaluation count, objective, worst violation, elapsed) is printed at most once per
+``progress_period_s``.
 """
 
 from __future__ import annotations
@@ -137,6 +139,9 @@ def _configure(options: SolveOptions, log_path: str):
     opts.SetOption(sid, "tol", options.optimality_tolerance)
     opts.SetOption(sid, "constr_viol_tol", options.feasibility_tolerance)
     opts.SetOption(sid, "max_iter", options.max_iterations)
+    # IPOPT relaxes every bound by 1e-8 (relative) while it iterates; the joint limits are bounds on
+    # the control points and must hold exactly in the result, so project the final point back.
+    opts.SetOption(sid, "honor_original_bounds", "yes")
     if math.isfinite(options.time_limit_s):
         opts.SetOption(sid, "max_wall_time", options.time_limit_s)
     # Stop at a point that stays acceptable (10× the tolerances) for 10 iterations: on the running
@@ -188,14 +193,15 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
     """One solver run from ``result.x``: "feasible" without the goals, "optimal"/"polish" with
     them; appends its ``StageReport`` and updates ``result.x`` and ``result.violations``."""
     evaluator = problem.evaluator
-    prog, xvars = problem.build_program(with_goals=(stage != "feasible"))
+    prog, xvars = problem.build_program(with_goals=(stage != "feasible"), x0=result.x,
+                                        torque_variables=(options.solver == "ipopt"))
     prog.AddVisualizationCallback(_Progress(problem, stage, options), xvars)
     fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
     os.close(fd)
     solver, opts = _configure(options, log_path)
     evals0, dyn0 = evaluator.num_evaluations, evaluator.dynamics_time_s
     t0 = time.perf_counter()
-    out = solver.Solve(prog, result.x, opts)
+    out = solver.Solve(prog, None, opts)         # from the program's initial guess (x0 and its torques)
     wall = time.perf_counter() - t0
     x_stage = np.asarray(out.GetSolution(xvars), dtype=float)
     # A solver stopped before its first iterate (e.g. a time limit) may return NaN: keep the start.

@@ -127,9 +127,13 @@ class GaitStudy:
         q[:, 0] *= timing.step_length_m / float(solution.summary["step_length_m"])
         return self._fit(times, self.step.onto_path(q) if stride else q)
 
-    def solve(self, x0: np.ndarray | GaitSolution | None = None, progress: bool = True) -> GaitSolution:
+    def solve(self, x0: np.ndarray | GaitSolution | None = None, progress: bool = True,
+              warm_solver: str = "snopt") -> GaitSolution:
         """Solve from ``x0``: None → cold start (template); a ``GaitSolution`` → warm start;
-        an array → those control points. ``progress`` prints the solver's progress to stderr."""
+        an array → those control points. ``progress`` prints the solver's progress to stderr.
+        ``warm_solver`` solves a warm start: SNOPT (default) for a nearby neighbour, IPOPT for a
+        start far from feasible (a straight stride laid on a circle: IPOPT converged in 246 s where
+        SNOPT converged in 96 s once and failed after 325 s from a start 1e-8 away)."""
         warm_up = None
         if x0 is None and self.case.solver.stages:
             warm_up = self.kinematic_warm_up(progress)
@@ -148,7 +152,7 @@ class GaitStudy:
             # A warm start is polished by SNOPT's active-set SQP, which exploits a nearby solution
             # (3.0 → 3.1 m/s: 29 s); IPOPT's interior point pushes it back into the interior and
             # took over 9 minutes for the same step.
-            options = dataclasses.replace(options, solver="snopt", stages=("optimal",))
+            options = dataclasses.replace(options, solver=warm_solver, stages=("optimal",))
         result = solve(self.problem, x_start, options)
         if warm_up is not None:
             result.stages[:0] = warm_up.stages

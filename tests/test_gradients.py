@@ -174,3 +174,52 @@ def test_drake_program_wrapper(step, x0):
         full = np.zeros(len(x0))
         full[cols] = ExtractGradient(out)[0]
         assert np.allclose(full, s * g, rtol=1e-12, atol=1e-12)
+
+
+def test_torque_variables_program(step, x0):
+    """IPOPT's transcription: per sample, variables u_k = τ_k(x)/100 N·m bounded by the torque
+    limits, rows τ_k(x)/100 − u_k = 0 whose Jacobian is the limit rows' and −I (inside the declared
+    pattern), the effort a quadratic in u equal to the effort of x, and the other goals and
+    families as in the plain program (the limit rows are gone from the sample bindings)."""
+    problem = step.problem
+    ev = problem.evaluator
+    (limits,) = [c for c in problem.path_constraints if c.group == "joint torque limits"]
+    prog, xvars = problem.build_program(True, x0=x0, torque_variables=True)
+    assert prog.num_vars() == len(x0) + sum(len(limits.channels[int(k)]) for k in limits.samples)
+    x_index = {v.get_id(): i for i, v in enumerate(xvars)}
+    torque_rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith("joint torques")]
+    assert len(torque_rows) == ev.grid.num_samples
+    assert not any("joint torque limits" in b.evaluator().get_description() for b in prog.generic_constraints())
+    bounds = {b.variables()[0].get_id(): b for b in prog.bounding_box_constraints()}
+    rng = np.random.default_rng(2)
+    quadratic = 0.0
+    for binding, k in zip(torque_rows, map(int, limits.samples)):
+        variables = binding.variables()
+        n = len(limits.channels[k])
+        cols = np.array([x_index[v.get_id()] for v in variables[:-n]])
+        u = variables[-n:]
+        assert np.array_equal(np.sort(cols), ev.sample_variables(k))
+        u0 = prog.GetInitialGuess(u)
+        tau_rows, J = limits.sample_rows(ev, k, x0[cols], True)
+        np.testing.assert_allclose(u0, tau_rows, rtol=0, atol=1e-12)         # started on τ(x0)/100
+        e = binding.evaluator()
+        assert np.allclose(e.Eval(np.r_[x0[cols], u0]), 0.0, atol=1e-12)
+        z = np.r_[x0[cols], u0 + rng.standard_normal(n)]
+        out = e.Eval(InitializeAutoDiff(z).reshape(-1))
+        np.testing.assert_allclose(ExtractValue(out).reshape(-1), tau_rows - z[len(cols):], rtol=0, atol=1e-12)
+        order = np.argsort(np.argsort(cols))
+        J_full = np.hstack([J[:, order], -np.eye(n)])
+        np.testing.assert_allclose(ExtractGradient(out), J_full, rtol=0, atol=1e-10)
+        declared = np.zeros(J_full.shape, dtype=bool)
+        r, c = zip(*e.gradient_sparsity_pattern())
+        declared[list(r), list(c)] = True
+        assert np.max(np.abs(J_full[~declared]), initial=0.0) <= 1e-12 * np.abs(J_full).max()
+        box = bounds[u[0].get_id()].evaluator()
+        lo, hi = limits.bounds(k)
+        assert np.array_equal(box.lower_bound(), lo) and np.array_equal(box.upper_bound(), hi)
+    for cost in prog.quadratic_costs():
+        quadratic += cost.evaluator().Eval(prog.GetInitialGuess(cost.variables()))[0]
+    effort = [g for g in problem.goals if g.name == "torque_squared"][0]
+    assert quadratic == pytest.approx(problem.objective_scale * effort.value_and_gradient(ev, x0, False)[0], rel=1e-12)
+    assert [b.evaluator().get_description() for b in prog.generic_costs()] == [
+        g.name for g in problem.goals if g.name != "torque_squared"]

@@ -2,7 +2,7 @@
 (thesis 7.6.9: the stride is the step and its mirror image when the motion is symmetric), and on a
 circle around a marker (thesis ch. 9) the ground must push the runner toward the marker with the
 centripetal force m·v²/r. Both are warm starts: the straight stride from the session's cold 3.0 m/s
-step, the turn from the straight stride (≈ 0.5 and 3 min on 2 cores)."""
+step, the turn from the straight stride (≈ 0.5 and 4 min on 2 cores)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import pytest
 
 from drake_runner.case import load_case
 from drake_runner.physics_checks import centripetal_balance, impulse_balance
+from drake_runner.solution import GaitSolution
 from drake_runner.study import GaitStudy
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,11 +30,12 @@ def straight(running_3_0):
 def circle(straight):
     """The same runner on a wide turn (R = 40 m, left) from the straight stride. Tighter turns
     (the jog case's 5 m) are reached by continuation in the radius (40 → 20 → 10 → 5 m: a sweep);
-    here one wide turn keeps the suite short."""
+    here one wide turn keeps the suite short. IPOPT: the straight stride laid on the circle is far
+    from feasible (SNOPT from it converged in one run and failed in another, 1e-8 apart)."""
     study = GaitStudy(load_case(ROOT / "examples/cases/running_3.0.toml").with_settings(
         formulation="stride", path_radius_m=40.0))
     _, stride = straight
-    return study, study.solve(x0=stride, progress=False)
+    return study, study.solve(x0=stride, progress=False, warm_solver="ipopt")
 
 
 def test_straight_stride_agrees_with_the_symmetric_step(running_3_0, straight):
@@ -59,9 +61,13 @@ def test_running_around_the_marker_is_pushed_toward_it(circle):
     study, sol = circle
     assert sol.converged, sol.summary.get("violation_report")
     path = study.step.path
-    balance = centripetal_balance(sol.t_s, sol.com_m, sol.grf_N, study.model.total_mass_kg, path.center_W)
+    # The means are integrals of a GRF with sharp strike and toe-off edges: at the file's 250 Hz the
+    # trapezoid misses 0.45 N of the 15.9 N (ratio 0.971; vertical impulse 1.0048), at 4 kHz 0.01 N
+    # (1.0007; 1.0003). The check integrates the solved motion at 4 kHz.
+    fine = GaitSolution.from_step(study.step, sol.x, sample_rate_hz=4000.0)
+    balance = centripetal_balance(fine.t_s, fine.com_m, fine.grf_N, study.model.total_mass_kg, path.center_W)
     assert abs(balance.ratio - 1.0) < 0.02, balance
     turn = sol.q_of("base_yaw")[-1] - sol.q_of("base_yaw")[0]
     assert turn == pytest.approx(path.turn_angle_rad(2 * sol.summary["step_length_m"]), abs=1e-4)
-    ib = impulse_balance(sol.t_s, sol.grf_N, study.model.total_mass_kg * 9.81 + 2 * 18.52)
+    ib = impulse_balance(fine.t_s, fine.grf_N, study.model.total_mass_kg * 9.81 + 2 * 18.52)
     assert abs(ib.vertical - 1.0) < 0.01, ib

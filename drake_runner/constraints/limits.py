@@ -5,17 +5,29 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_runner.constraints.base import LinearGridConstraint
 from drake_runner.constraints.selection import Row, selection_constraint
 from drake_runner.dynamics.whole_body import SampleLayout
 
 TORQUE_SCALE_NM = 100.0  # rows are in units of 100 N·m for the solver
 
 
-def torque_limits(layout: SampleLayout, model, samples):
+class TorqueLimits(LinearGridConstraint):
+    """Selection rows τ_lower/100 ≤ y_k[channels[k]]/100 ≤ τ_upper/100: ``channels[k]`` are the
+    indices into the dynamics vector y of the limited torques at sample k, in row order (what
+    ``torque_variables`` needs to turn the rows into bounds on torque variables)."""
+
+    def __init__(self, rows: dict[int, list[Row]], layout_size: int):
+        c = selection_constraint("joint torque limits", layout_size, rows, scale=1.0 / TORQUE_SCALE_NM)
+        super().__init__(c.group, c.samples, c._A, c._b, c._lo, c._hi, c._labels, c.scale)
+        self.channels = {k: np.array([r.index for r in rows[k]], dtype=int) for k in c.samples}
+
+
+def torque_limits(layout: SampleLayout, model, samples) -> TorqueLimits:
     """τ_lower ≤ τ(t_k) ≤ τ_upper for every body joint with a finite, non-zero limit."""
     tau = layout.slices["tau"]
     joints = [j for j in range(len(model.tau_lower))
               if model.tau_upper[j] > model.tau_lower[j] and np.isfinite(model.tau_upper[j])]
     rows = {int(k): [Row(tau.start + j, model.tau_lower[j], model.tau_upper[j],
                          f"{model.joint_names[j]} torque") for j in joints] for k in samples}
-    return selection_constraint("joint torque limits", layout.size, rows, scale=1.0 / TORQUE_SCALE_NM)
+    return TorqueLimits(rows, layout.size)
