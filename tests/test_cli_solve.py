@@ -129,3 +129,19 @@ def test_killed_process_leaves_no_complete_looking_results(tmp_path, case):
     partial = [p for p in tmp_path.iterdir() if p.name.startswith(".res.partial-")]
     assert len(partial) == 1 and (partial[0] / "trajectory.csv").exists()
     assert not (partial[0] / "summary.json").exists()
+
+
+def test_warm_solver_chooses_the_solver_of_a_warm_start(tmp_path, case, capsys):
+    """--warm-from starts SNOPT by default; --warm-solver ipopt hands the warm start to IPOPT
+    (here stopped by a 2 s time limit, honestly reported); another name is refused (exit 2)."""
+    start = tmp_path / "start"
+    assert main(["solve", str(case), "--out", str(start), "--quiet", "--no-plots"]) == 1
+    case.write_text(TINY.replace("stages = []", 'name = "ipopt"\nstages = ["optimal"]\ntime_limit_s = 2.0'))
+    for flag, solver in (([], "snopt"), (["--warm-solver", "ipopt"], "ipopt")):
+        out = tmp_path / solver
+        main(["solve", str(case), "--out", str(out), "--quiet", "--no-plots", "--warm-from", str(start)] + flag)
+        summary = json.loads((out / "summary.json").read_text())
+        assert [s["solver"] for s in summary["stages"]] == [solver] and summary["start"].startswith("warm")
+    with pytest.raises(SystemExit) as refused:
+        main(["solve", str(case), "--warm-from", str(start), "--warm-solver", "mumps"])
+    assert refused.value.code == 2 and "--warm-solver" in capsys.readouterr().err

@@ -1,8 +1,9 @@
-"""``drake-runner solve CASE.toml [--out DIR] [--force] [--warm-from DIR]``: predict a running stride,
-write its results.
+"""``drake-runner solve CASE.toml [--out DIR] [--force] [--warm-from DIR [--warm-solver ipopt]]``: predict
+a running stride, write its results.
 
 Cold start by default (kinematic template, kinematic warm-up, the case's solver); ``--warm-from``
-starts from a previous results directory instead (``GaitStudy.solve(x0=...)``: SNOPT from its motion).
+starts from a previous results directory instead (``GaitStudy.solve(x0=...)``: SNOPT from its motion,
+or IPOPT with ``--warm-solver ipopt``).
 The solver prints its progress (stage, evaluations, objective, worst violation, elapsed) to stderr.
 The results directory (default ``results/<case name>``) is checked *before* solving (an existing one
 is refused without ``--force``) and written atomically after it (``GaitSolution.save``); Ctrl-C
@@ -30,6 +31,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--quiet", action="store_true", help="no solver progress on stderr")
     p.add_argument("--warm-from", metavar="DIR", default=None,
                    help="a results directory to warm-start from (SNOPT from its motion; default: cold start)")
+    p.add_argument("--warm-solver", choices=("snopt", "ipopt"), default="snopt",
+                   help="solver of a warm start: snopt (default) for a near neighbour, ipopt for a start far "
+                        "from feasible (e.g. a straight stride laid on a tight circle)")
     p.set_defaults(run=run)
 
 
@@ -46,7 +50,8 @@ def run(args) -> int:
     print(f"solving {case.name}: {s.speed_mps:g} m/s, {len(case.loads)} external load(s), "
           f"{s.num_control_points} control points per DOF, solver {case.solver.solver} "
           f"(stages: {', '.join(case.solver.stages) or 'none'})", file=sys.stderr, flush=True)
-    solution = GaitStudy(case).solve(x0=warm, progress=not args.quiet)
+    solution = GaitStudy(case).solve(x0=warm, progress=not args.quiet,
+                                     warm_solver=getattr(args, "warm_solver", "snopt"))
     solution.save(out, force=args.force, plots=not args.no_plots)
     summary = solution.summary
     print(f"{out}: speed {summary['speed_mps']:g} m/s, step {summary['step_length_m']:.3f} m in "
