@@ -9,8 +9,8 @@ Why: Drake's IPOPT evaluates costs with their gradient at every point it tries, 
 values only (derivatives where it asks for the Jacobian). With the effort a function of x, every
 line-search trial point costs an AutoDiff pass through the dynamics; with torque variables only the
 accepted iterates do. The KKT system keeps its size: IPOPT gave each torque-limit inequality a slack
-variable, which u_k replaces. Measured (3.0 m/s running cold start, alone): 333 → 181 IPOPT
-iterations, 211 → 108 s; walking 1.2 m/s 1 472 → 68 iterations, 628 → 23 s. SNOPT does worse with
+variable, which u_k replaces. Measured (cold starts, 2 cores): running 3.0 m/s 333 → 120 IPOPT
+iterations, 211 → 70 s; walking 1.2 m/s 1 472 → 81 iterations, 628 → 29 s. SNOPT does worse with
 the larger variable set (a warm start stopped with "ill-conditioned null-space basis"), so SNOPT
 keeps the plain form.
 """
@@ -27,17 +27,16 @@ from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueLimits,
                          efforts: list[TorqueEffort], objective_scale: float, x0: np.ndarray | None,
-                         patterns: dict) -> list[np.ndarray]:
+                         patterns: dict) -> None:
     """Add u_k, their equality rows, bounds and the efforts' quadratic cost (× ``objective_scale``)
     at each of the limits' samples; start u_k at τ_k(x0)/100. Every effort coordinate must be
-    limited (its torque has a variable). Returns the u_k variable arrays."""
+    limited (its torque has a variable)."""
     tau = evaluator.dynamics.layout.slices["tau"]
     c2 = sum(e.weight * e.c2 for e in efforts) if efforts else np.zeros(tau.stop - tau.start)
     weights_s = evaluator.grid.weights_s
     if efforts and not set(np.flatnonzero(weights_s)) <= set(map(int, limits.samples)):
         raise ValueError("the torque effort spans grid samples without torque-limit rows")
     unit = 1.0 / limits.scale                                   # N·m per unit of u
-    torque_variables = []
     for k in map(int, limits.samples):
         channels = limits.channels[k]
         if not set(tau.start + np.flatnonzero(c2)) <= set(channels.tolist()):
@@ -69,5 +68,3 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
                 "torque_squared")
         if x0 is not None:
             prog.SetInitialGuess(u, torques(np.asarray(x0, float)[columns], False)[0])
-        torque_variables.append(u)
-    return torque_variables
