@@ -149,7 +149,7 @@ class GaitStudy:
                                  f"{self.problem.num_variables} control-point values")
         options = dataclasses.replace(self.case.solver, verbose=progress)
         if warm_up is None and x0 is not None and options.stages:
-            # A warm start is polished by SNOPT's active-set SQP, which exploits a nearby solution
+            # By default a warm start is polished by SNOPT's active-set SQP, which exploits a nearby solution
             # (3.0 → 3.1 m/s: 29 s); IPOPT's interior point pushes it back into the interior and
             # took over 9 minutes for the same step.
             options = dataclasses.replace(options, solver=warm_solver, stages=("optimal",))

@@ -37,9 +37,10 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
     if efforts and not set(np.flatnonzero(weights_s)) <= set(map(int, limits.samples)):
         raise ValueError("the torque effort spans grid samples without torque-limit rows")
     unit = 1.0 / limits.scale                                   # N·m per unit of u
+    effort_channels = set((tau.start + np.flatnonzero(c2)).tolist())
     for k in map(int, limits.samples):
         channels = limits.channels[k]
-        if not set(tau.start + np.flatnonzero(c2)) <= set(channels.tolist()):
+        if not effort_channels <= set(channels.tolist()):
             raise ValueError(f"sample {k}: a torque in the effort has no limit row, hence no variable")
         n, columns = len(channels), evaluator.sample_variables(k)
         nx = len(columns)
