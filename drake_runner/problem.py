@@ -13,9 +13,13 @@ from pydrake.solvers import MathematicalProgram
 from drake_runner.constraints.base import (GridConstraint, Violation, add_grid_constraints,
                                            add_grid_cost, excess_over_bounds)
 from drake_runner.constraints.limits import TorqueLimits
-from drake_runner.constraints.torque_variables import add_torque_variables
+from drake_runner.constraints.sample_variables import add_residual_variables, add_torque_variables
 from drake_runner.costs.effort import TorqueEffort
+from drake_runner.costs.squares import SampleSquaresGoal
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
+
+
+MAX_TORQUE_SCALE = 10.0   # upper bound of the strength study's limit scale
 
 
 @dataclass(frozen=True)
@@ -46,12 +50,16 @@ class PredictionProblem:
     def num_variables(self) -> int:
         return self.evaluator.num_variables
 
-    def build_program(self, with_goals: bool, x0: np.ndarray | None = None,
-                      torque_variables: bool = False) -> tuple[MathematicalProgram, np.ndarray]:
+    def build_program(self, with_goals: bool, x0: np.ndarray | None = None, sample_variables: bool = False,
+                      torque_scale_weight: float | None = None) -> tuple[MathematicalProgram, np.ndarray]:
         """The program over x, started at ``x0`` if given; ``with_goals=False`` is the seeds' first
-        stage (constant objective). ``torque_variables`` (with goals): the joint torques become
-        variables bounded by the torque limits, the torque effort a quadratic cost in them
-        (``constraints.torque_variables``); x stays the first variables."""
+        stage (constant objective). ``sample_variables`` (with goals): the joint torques become
+        variables bounded by the torque limits, the torque effort a quadratic cost in them, and the
+        other sum-of-squares goals' residuals variables with a quadratic cost where the goal asks
+        for it (``as_variables``; ``constraints.sample_variables``); x stays the first variables.
+        ``torque_scale_weight`` W (with ``sample_variables``): the strength study — every torque
+        limit × a variable scale s ∈ [0, ``MAX_TORQUE_SCALE``], started at the scale x0 needs, and
+        W·s added to the objective."""
         prog = MathematicalProgram()
         x = prog.NewContinuousVariables(self.num_variables, "P")
         if x0 is not None:
@@ -61,17 +69,37 @@ class PredictionProblem:
         for c in self.linear_constraints:
             prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
         constraints, goals = self.path_constraints, self.goals if with_goals else []
-        limits = [c for c in constraints if isinstance(c, TorqueLimits)]
-        if torque_variables and goals and len(limits) == 1:
-            efforts = [g for g in goals if isinstance(g, TorqueEffort)]
-            add_torque_variables(prog, self.evaluator, x, limits[0], efforts, self.objective_scale, x0,
-                                 self._jacobian_patterns)
-            constraints = [c for c in constraints if c is not limits[0]]
-            goals = [g for g in goals if not isinstance(g, TorqueEffort)]
+        limits = [c for c in constraints if isinstance(c, TorqueLimits)]   # one family (or none)
+        if torque_scale_weight is not None and not (sample_variables and goals and len(limits) == 1):
+            raise ValueError("the strength study needs torque variables, goals and one torque-limit family")
+        if sample_variables and goals:
+            if len(limits) == 1:
+                efforts = [g for g in goals if isinstance(g, TorqueEffort)]
+                scale = None
+                if torque_scale_weight is not None:
+                    scale = prog.NewContinuousVariables(1, "torque_scale")[0]
+                    prog.AddBoundingBoxConstraint(0.0, MAX_TORQUE_SCALE, scale)
+                    prog.AddLinearCost([torque_scale_weight], 0.0, [scale]).evaluator().set_description("torque_scale")
+                    if x0 is not None:
+                        prog.SetInitialGuess(scale, min(limits[0].required_scale(self.evaluator, x0)[0],
+                                                        MAX_TORQUE_SCALE))
+                add_torque_variables(prog, self.evaluator, x, limits[0], efforts, self.objective_scale, x0,
+                                     self._jacobian_patterns, scale)
+                constraints = [c for c in constraints if c is not limits[0]]
+                goals = [g for g in goals if not isinstance(g, TorqueEffort)]
+            lifted = [g for g in goals if isinstance(g, SampleSquaresGoal) and g.as_variables]
+            for goal in lifted:
+                add_residual_variables(prog, self.evaluator, x, goal, self.objective_scale, x0,
+                                       self._jacobian_patterns)
+            goals = [g for g in goals if g not in lifted]
         add_grid_constraints(prog, self.evaluator, x, constraints, self._jacobian_patterns)
         for goal in goals:
             add_grid_cost(prog, self.evaluator, x, _Scaled(goal, self.objective_scale))
         return prog, x
+
+    def torque_limits(self) -> TorqueLimits | None:
+        """The joint-torque-limit family (None if the problem has none)."""
+        return next((c for c in self.path_constraints if isinstance(c, TorqueLimits)), None)
 
     def objective_terms(self, x: np.ndarray) -> dict[str, float]:
         """Each goal's value (already weighted, unscaled) at x."""

@@ -1,7 +1,7 @@
 """The seeds' two-stage solve: a feasible point under a constant objective, then the optimum from it.
 
 SNOPT by default, IPOPT selectable, both from the drake wheel; IPOPT's stages with goals solve the
-transcription with joint torques as variables (``constraints.torque_variables``). Progress (stage,
+transcription with joint torques and goal residuals as variables (``constraints.sample_variables``). Progress (stage,
 evaluation count, objective, worst violation, elapsed) is printed at most once per
 ``progress_period_s``.
 """
@@ -21,6 +21,7 @@ import numpy as np
 from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_runner.constraints.base import Violation
+from drake_runner.constraints.limits import TORQUE_LIMITS_GROUP
 from drake_runner.errors import InputError
 from drake_runner.problem import PredictionProblem, format_violation_report
 
@@ -54,6 +55,9 @@ class SolveOptions:
     progress_period_s: float = 2.0
     verbose: bool = True
     extra: tuple[tuple[str, object], ...] = ()   # raw solver options, e.g. (("Hessian full memory", 1),)
+    # The "strength" stage's weight on the torque-limit scale s, in scaled-objective units per unit
+    # of s (the goals are O(1-10) there): 1e3 makes 1 % of s outweigh them; 10 lets them shape the motion.
+    strength_weight: float = 1e3
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -61,8 +65,10 @@ class SolveOptions:
         if not self.time_limit_s > 0:
             raise InputError(f"time_limit_s = {self.time_limit_s}: must be > 0 s")
         for s in self.stages:
-            if s not in ("feasible", "optimal"):
-                raise InputError(f"stages contains {s!r}: allowed stages are 'feasible', 'optimal'")
+            if s not in ("feasible", "optimal", "strength"):
+                raise InputError(f"stages contains {s!r}: allowed stages are 'feasible', 'optimal', 'strength'")
+        if "strength" in self.stages and self.solver != "ipopt":
+            raise InputError(f"solver = {self.solver!r}: the 'strength' stage needs 'ipopt' (torque variables)")
 
 
 @dataclass
@@ -114,11 +120,13 @@ class _Progress:
         if not self.options.verbose or now - self.last < self.options.progress_period_s:
             return
         self.last = now
-        v = self.problem.violations(x)
+        v = [w for w in self.problem.violations(x) if self.stage != "strength" or w.group != TORQUE_LIMITS_GROUP]
         worst = f"{v[0].amount:.2e} ({v[0].group}: {v[0].label})" if v else "0"
         obj = sum(self.problem.objective_terms(x).values()) if self.stage != "feasible" else 0.0
+        scale = (f"  torque scale {self.problem.torque_limits().required_scale(self.problem.evaluator, x)[0]:.4f}"
+                 if self.stage == "strength" else "")
         print(f"  [{self.stage}] eval {self.problem.evaluator.num_evaluations:5d}  "
-              f"objective {obj:12.5g}  max violation {worst}  {now - self.t0:6.1f} s",
+              f"objective {obj:12.5g}{scale}  max violation {worst}  {now - self.t0:6.1f} s",
               file=sys.stderr, flush=True)
 
 
@@ -149,6 +157,10 @@ def _configure(options: SolveOptions, log_path: str):
     opts.SetOption(sid, "acceptable_tol", 10 * options.optimality_tolerance)
     opts.SetOption(sid, "acceptable_constr_viol_tol", 10 * options.feasibility_tolerance)
     opts.SetOption(sid, "acceptable_iter", 10)
+    # Drake's IPOPT factorises with SPRAL. Its default "matching" scaling re-runs the symbolic analysis
+    # at every factorisation (12 of 66 s on the running cold start); Ruiz equilibration keeps one
+    # analysis (running 3.0 m/s: 66 → 52 s, the same optimum; walking unchanged).
+    opts.SetOption(sid, "spral_scaling", "ruiz")
     opts.SetOption(sid, "print_level", 0)
     opts.SetOption(sid, "output_file", log_path)
     opts.SetOption(sid, "file_print_level", 3)
@@ -191,10 +203,14 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
 
 def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, options: SolveOptions) -> None:
     """One solver run from ``result.x``: "feasible" without the goals, "optimal"/"polish" with
-    them; appends its ``StageReport`` and updates ``result.x`` and ``result.violations``."""
+    them, "strength" with them and every torque limit × a scale s, ``options.strength_weight``·s
+    added to the objective (its violations leave out the torque limits: x needs the scale it reaches, see
+    ``TorqueLimits.required_scale``); appends its ``StageReport`` and updates ``result.x`` and
+    ``result.violations``."""
     evaluator = problem.evaluator
     prog, xvars = problem.build_program(with_goals=(stage != "feasible"), x0=result.x,
-                                        torque_variables=(options.solver == "ipopt"))
+                                        sample_variables=(options.solver == "ipopt"),
+                                        torque_scale_weight=options.strength_weight if stage == "strength" else None)
     prog.AddVisualizationCallback(_Progress(problem, stage, options), xvars)
     fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
     os.close(fd)
@@ -210,7 +226,8 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
     status = (f"SNOPT info {details.info} ({SNOPT_INFO.get(details.info, 'see the SNOPT manual')})"
               if options.solver == "snopt"
               else f"IPOPT status {details.status} ({IPOPT_STATUS.get(details.status, 'unknown')})")
-    violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
+    violations = [v for v in problem.violations(x, tol=options.feasibility_tolerance * 10)
+                  if stage != "strength" or v.group != TORQUE_LIMITS_GROUP]
     report = StageReport(stage, options.solver, bool(out.is_success()), status,
                          _iterations(log_path, options.solver),
                          evaluator.num_evaluations - evals0, wall,

@@ -29,6 +29,11 @@ from drake_runner.solution import GaitSolution
 from drake_runner.solve import SolveOptions, solve
 
 FIT_SAMPLES_PER_CONTROL_POINT = 10
+# The strength study's weights on the limit scale (``SolveOptions.strength_weight``), solved in turn:
+# first the goals shape the motion, then the scale is pushed down. Measured (cold, 2 cores), needed
+# scale with (1e3) alone → with (10, 1e3): running 4.0 m/s 1.231 → 1.201, walking 40 lb 1.017 →
+# 0.895, 80 lb 1.253 → 1.180 (at about twice the time).
+STRENGTH_WEIGHTS = (10.0, 1e3)
 WARM_START_RATE_HZ = 4000.0   # resampling of a warm-start solution: linear interpolation error ~1e-7 rad
 # (case.motion, settings.formulation) → problem builder
 FORMULATIONS = {("running", "step"): build_running_step, ("running", "stride"): build_running_stride,
@@ -134,30 +139,71 @@ class GaitStudy:
         ``warm_solver`` solves a warm start: SNOPT (default) for a nearby neighbour, IPOPT for a
         start far from feasible (a straight stride laid on a circle: IPOPT converged in 246 s where
         SNOPT converged in 96 s once and failed after 325 s from a start 1e-8 away)."""
-        warm_up = None
-        if x0 is None and self.case.solver.stages:
-            warm_up = self.kinematic_warm_up(progress)
-            x_start, start = warm_up.x, "cold (kinematic template, then kinematic warm-up)"
-        elif x0 is None:
-            x_start, start = self.initial_guess(), "cold (kinematic template)"
-        elif isinstance(x0, GaitSolution):
-            x_start, start = self.warm_start_from(x0), f"warm (from {x0.summary.get('name', 'a solution')})"
-        else:
-            x_start, start = np.asarray(x0, dtype=float), "given x"
-            if x_start.shape != (self.problem.num_variables,):
-                raise InputError(f"x0 has shape {x_start.shape}: this problem has "
-                                 f"{self.problem.num_variables} control-point values")
         options = dataclasses.replace(self.case.solver, verbose=progress)
+        warm_up, x_start, start = self._start(x0, progress, bool(options.stages))
         if warm_up is None and x0 is not None and options.stages:
             # By default a warm start is polished by SNOPT's active-set SQP, which exploits a nearby solution
             # (3.0 → 3.1 m/s: 29 s); IPOPT's interior point pushes it back into the interior and
             # took over 9 minutes for the same step.
             options = dataclasses.replace(options, solver=warm_solver, stages=("optimal",))
-        result = solve(self.problem, x_start, options)
-        if warm_up is not None:
-            result.stages[:0] = warm_up.stages
-            result.wall_time_s += warm_up.wall_time_s
+        result = self._solve_after(warm_up, x_start, options)
         return GaitSolution.from_step(self.step, result.x, result=result, case=self.case, start=start)
+
+    def solve_strength(self, x0: np.ndarray | GaitSolution | None = None, progress: bool = True) -> GaitSolution:
+        """The strength study: the smallest factor s on every joint-torque limit at which this case
+        has a solution — a local minimum of W·s + the goals (IPOPT, torque variables; ``x0`` as in
+        ``solve``), solved for each W of ``STRENGTH_WEIGHTS`` in turn, each from the last. Returns
+        the motion as a solution of this case with
+        ``model.torque_scale`` × s rounded up to 1e-4 (``converged`` judged at those limits); its
+        summary's ``required_torque_scale`` has s, the resulting ``torque_scale``, and the joint
+        torque, and time, at which the motion needs all of s."""
+        limits = self.problem.torque_limits()
+        if limits is None:
+            raise InputError(f"case {self.case.name}: the problem has no joint torque limits to scale")
+        options = dataclasses.replace(self.case.solver, solver="ipopt", stages=("strength",), verbose=progress)
+        warm_up, x_start, start = self._start(x0, progress, True)
+        result = warm_up
+        for weight in STRENGTH_WEIGHTS:
+            result = self._solve_after(result, x_start, dataclasses.replace(options, strength_weight=weight))
+            x_start = result.x
+        factor, torque, time_s = limits.required_scale(self.problem.evaluator, result.x)
+        if not math.isfinite(factor):
+            raise InputError(f"case {self.case.name}: no torque-limit scale admits the motion ({torque} "
+                             f"has the sign of a zero limit at t = {time_s:.4f} s)")
+        rounded = math.ceil(factor * (1.0 + 1e-9) * 1e4) / 1e4
+        scaled = GaitStudy(self.case.with_field("model.torque_scale", round(self.case.torque_scale * rounded, 6)))
+        result.violations = scaled.problem.violations(result.x, tol=10 * options.feasibility_tolerance)
+        result.converged = bool(result.stages[-1].success and not result.violations)
+        solution = GaitSolution.from_step(scaled.step, result.x, result=result, case=scaled.case,
+                                          start=f"strength study, {start}")
+        solution.summary["required_torque_scale"] = {
+            "factor": factor, "of_case_torque_scale": self.case.torque_scale,
+            "torque_scale": scaled.case.torque_scale, "binding_torque": torque, "time_s": time_s}
+        return solution
+
+    def _start(self, x0, progress: bool, solving: bool):
+        """(kinematic warm-up result or None, start point, description) for ``x0`` as in ``solve``."""
+        if x0 is None and solving:
+            warm_up = self.kinematic_warm_up(progress)
+            return warm_up, warm_up.x, "cold (kinematic template, then kinematic warm-up)"
+        if x0 is None:
+            return None, self.initial_guess(), "cold (kinematic template)"
+        if isinstance(x0, GaitSolution):
+            return None, self.warm_start_from(x0), f"warm (from {x0.summary.get('name', 'a solution')})"
+        x_start = np.asarray(x0, dtype=float)
+        if x_start.shape != (self.problem.num_variables,):
+            raise InputError(f"x0 has shape {x_start.shape}: this problem has "
+                             f"{self.problem.num_variables} control-point values")
+        return None, x_start, "given x"
+
+    def _solve_after(self, earlier, x_start: np.ndarray, options: SolveOptions):
+        """``solve`` from x_start, the stages and time of ``earlier`` (a ``SolveResult`` or None)
+        put first in its result."""
+        result = solve(self.problem, x_start, options)
+        if earlier is not None:
+            result.stages[:0] = earlier.stages
+            result.wall_time_s += earlier.wall_time_s
+        return result
 
     def unsolved(self, x: np.ndarray | None = None) -> GaitSolution:
         """A solution object for x (default: the cold start) without running the solver; honest:

@@ -174,12 +174,12 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def solve_case(case_data: dict, source: str, x0: GaitSolution | None) -> GaitSolution:
-    """Worker task: solve one case (cold when ``x0`` is None) and return the solution without its
-    model (so it pickles)."""
+def solve_case(case_data: dict, source: str, x0: GaitSolution | None, warm_solver: str = "snopt") -> GaitSolution:
+    """Worker task: solve one case (cold when ``x0`` is None, else warm with ``warm_solver``) and
+    return the solution without its model (so it pickles)."""
     from drake_runner.study import GaitStudy
 
-    solution = GaitStudy(case_from_dict(case_data, source)).solve(x0=x0, progress=False)
+    solution = GaitStudy(case_from_dict(case_data, source)).solve(x0=x0, progress=False, warm_solver=warm_solver)
     return dataclasses.replace(solution, model=None)
 
 
@@ -191,9 +191,9 @@ class _Chain:
 
 def run_sweep(case: GaitCase, param: SweepParam, out_dir: str | Path, *, jobs: int | None = None,
               warm_from: str | Path | None = None, scheduler: str | None = None, force: bool = False,
-              log: TextIO | None = None) -> list[SweepCase]:
+              log: TextIO | None = None, warm_solver: str = "snopt") -> list[SweepCase]:
     """Solve every value of ``param`` (see the module docstring); returns the cases in value order,
-    each with its summary or error. Existing results are refused unless ``force`` (checked before
+    each with its summary or error. Warm starts use ``warm_solver`` (``GaitStudy.solve``). Existing results are refused unless ``force`` (checked before
     anything is solved). Progress goes to ``log`` (default: stderr)."""
     out_dir = Path(out_dir)
     cases = plan(case, param, out_dir)
@@ -222,7 +222,7 @@ def run_sweep(case: GaitCase, param: SweepParam, out_dir: str | Path, *, jobs: i
             c.start = "cold" if chain.x0 is None else f"warm from {chain.x0.summary.get('name', 'seed')}"
             say(f"{param.name}={c.value}: solving ({c.start})")
             x0 = None if chain.x0 is None else dataclasses.replace(chain.x0, model=None)   # saving built it
-            running[executor.submit(solve_case, c.case.to_dict(), c.case.source, x0)] = (chain, c)
+            running[executor.submit(solve_case, c.case.to_dict(), c.case.source, x0, warm_solver)] = (chain, c)
 
         for chain in planned:
             submit(chain)

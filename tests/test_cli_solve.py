@@ -40,6 +40,7 @@ def test_solve_writes_unconverged_results_and_exits_1(tmp_path, case, capsys):
     assert main(["solve", str(case), "--out", str(out), "--quiet"]) == 1
     captured = capsys.readouterr()
     assert "constraint group(s) violated" in captured.out and "NOT CONVERGED" in captured.err
+    assert f"drake-runner strength {case} --warm-from {out}" in captured.err     # the next step offered
     summary = json.loads((out / "summary.json").read_text())
     assert summary["converged"] is False and summary["violations"]
     assert (out / "trajectory.csv").is_file() and len(list((out / "plots").glob("*.png"))) == len(PLOT_FILES)

@@ -176,37 +176,56 @@ def test_drake_program_wrapper(step, x0):
         assert np.allclose(full, s * g, rtol=1e-12, atol=1e-12)
 
 
-def test_torque_variables_program(step, x0):
+def test_sample_variables_program(step, x0):
     """IPOPT's transcription: per sample, variables u_k = τ_k(x)/100 N·m bounded by the torque
     limits, rows τ_k(x)/100 − u_k = 0 whose Jacobian is the limit rows' and −I (inside the declared
-    pattern), the effort a quadratic in u equal to the effort of x, and the other goals and
-    families as in the plain program (the limit rows are gone from the sample bindings)."""
-    problem = step.problem
+    pattern); the residuals of the other sum-of-squares goals that ask for it as unbounded variables
+    v_k = r_k(x); those goals quadratics in these variables equal to the goal at x, the rest generic
+    costs as in the plain program; the families as in the plain program (the limit rows are gone
+    from the sample bindings)."""
+    _check_sample_variables(step.problem, x0)
+
+
+def test_sample_variables_program_with_the_yaw_goal():
+    """The upper-body formulation's yaw-moment goal (Eq 10.2d) as variables: one per support sample."""
+    step = build_running_step(build_human(limit_set="upper_body"),
+                              RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0,
+                                              freeze_set="upper_body", arm_leg_coupling=True, yaw_weight=1e8))
+    ev = step.problem.evaluator
+    x = ev.motion.fit(ev.grid.times_s, step.template(ev.grid.times_s)[:, ev.active]).ravel()
+    x0 = x + 0.02 * np.random.default_rng(3).standard_normal(x.shape)
+    (yaw,) = [g for g in step.problem.goals if g.name == "yaw_moment_squared"]
+    assert yaw.as_variables and len(yaw.terms(ev)) >= 4          # the support samples of this coarse grid
+    _check_sample_variables(step.problem, x0)
+
+
+def _check_sample_variables(problem, x0):
+    """The program checks shared by the tests above."""
     ev = problem.evaluator
     (limits,) = [c for c in problem.path_constraints if c.group == "joint torque limits"]
-    prog, xvars = problem.build_program(True, x0=x0, torque_variables=True)
-    assert prog.num_vars() == len(x0) + sum(len(limits.channels[int(k)]) for k in limits.samples)
+    prog, xvars = problem.build_program(True, x0=x0, sample_variables=True)
+    residual_goals = [g for g in problem.goals if g.name != "torque_squared" and g.as_variables]
+    num_residuals = sum(g.residual_size(ev) * len(g.terms(ev)) for g in residual_goals)
+    assert prog.num_vars() == len(x0) + sum(len(limits.channels[int(k)]) for k in limits.samples) + num_residuals
     x_index = {v.get_id(): i for i, v in enumerate(xvars)}
-    torque_rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith("joint torques")]
-    assert len(torque_rows) == ev.grid.num_samples
-    assert not any("joint torque limits" in b.evaluator().get_description() for b in prog.generic_constraints())
     bounds = {b.variables()[0].get_id(): b for b in prog.bounding_box_constraints()}
     rng = np.random.default_rng(2)
-    quadratic = 0.0
-    for binding, k in zip(torque_rows, map(int, limits.samples)):
+
+    def check_rows(binding, k, n, expected, J):
+        """The binding's rows vanish at the initial guess, equal expected − v elsewhere, and have the
+        Jacobian [J, −I] inside the declared pattern; returns the variables v."""
         variables = binding.variables()
-        n = len(limits.channels[k])
         cols = np.array([x_index[v.get_id()] for v in variables[:-n]])
-        u = variables[-n:]
+        v = variables[-n:]
         assert np.array_equal(np.sort(cols), ev.sample_variables(k))
-        u0 = prog.GetInitialGuess(u)
-        tau_rows, J = limits.sample_rows(ev, k, x0[cols], True)
-        np.testing.assert_allclose(u0, tau_rows, rtol=0, atol=1e-12)         # started on τ(x0)/100
+        v0 = prog.GetInitialGuess(v)
+        tol = 1e-12 * max(1.0, np.abs(expected).max())          # the template's yaw moment reaches 1e4
+        np.testing.assert_allclose(v0, expected, rtol=0, atol=tol)          # started on the outputs at x0
         e = binding.evaluator()
-        assert np.allclose(e.Eval(np.r_[x0[cols], u0]), 0.0, atol=1e-12)
-        z = np.r_[x0[cols], u0 + rng.standard_normal(n)]
+        assert np.allclose(e.Eval(np.r_[x0[cols], v0]), 0.0, rtol=0, atol=tol)
+        z = np.r_[x0[cols], v0 + rng.standard_normal(n)]
         out = e.Eval(InitializeAutoDiff(z).reshape(-1))
-        np.testing.assert_allclose(ExtractValue(out).reshape(-1), tau_rows - z[len(cols):], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ExtractValue(out).reshape(-1), expected - z[len(cols):], rtol=0, atol=tol)
         order = np.argsort(np.argsort(cols))
         J_full = np.hstack([J[:, order], -np.eye(n)])
         np.testing.assert_allclose(ExtractGradient(out), J_full, rtol=0, atol=1e-10)
@@ -214,12 +233,33 @@ def test_torque_variables_program(step, x0):
         r, c = zip(*e.gradient_sparsity_pattern())
         declared[list(r), list(c)] = True
         assert np.max(np.abs(J_full[~declared]), initial=0.0) <= 1e-12 * np.abs(J_full).max()
+        return v
+
+    torque_rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith("joint torque variables")]
+    assert len(torque_rows) == ev.grid.num_samples
+    assert not any("joint torque limits" in b.evaluator().get_description() for b in prog.generic_constraints())
+    for binding, k in zip(torque_rows, map(int, limits.samples)):
+        tau_rows, J = limits.sample_rows(ev, k, x0[ev.sample_variables(k)], True)
+        u = check_rows(binding, k, len(limits.channels[k]), tau_rows, J)
         box = bounds[u[0].get_id()].evaluator()
         lo, hi = limits.bounds(k)
         assert np.array_equal(box.lower_bound(), lo) and np.array_equal(box.upper_bound(), hi)
+    for goal in residual_goals:
+        rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith(f"{goal.name} variables")]
+        assert len(rows) == len(goal.terms(ev))
+        for binding, (k, _) in zip(rows, goal.terms(ev)):
+            y, dy = ev.sample(k, x0[ev.sample_variables(k)], True)
+            r, dr = goal.residual(ev, y, dy)
+            v = check_rows(binding, k, goal.residual_size(ev), r, dr)
+            assert v[0].get_id() not in bounds                                  # unbounded
+    quadratic = {}
     for cost in prog.quadratic_costs():
-        quadratic += cost.evaluator().Eval(prog.GetInitialGuess(cost.variables()))[0]
-    effort = [g for g in problem.goals if g.name == "torque_squared"][0]
-    assert quadratic == pytest.approx(problem.objective_scale * effort.value_and_gradient(ev, x0, False)[0], rel=1e-12)
+        name = cost.evaluator().get_description()
+        quadratic[name] = quadratic.get(name, 0.0) + cost.evaluator().Eval(prog.GetInitialGuess(cost.variables()))[0]
+    lifted = [g for g in problem.goals if g.name == "torque_squared" or g.as_variables]
+    assert set(quadratic) == {g.name for g in lifted}
+    for goal in lifted:
+        assert quadratic[goal.name] == pytest.approx(problem.objective_scale * goal.value_and_gradient(ev, x0, False)[0],
+                                                     rel=1e-12)
     assert [b.evaluator().get_description() for b in prog.generic_costs()] == [
-        g.name for g in problem.goals if g.name != "torque_squared"]
+        g.name for g in problem.goals if g not in lifted]

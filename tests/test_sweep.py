@@ -154,6 +154,22 @@ def test_unconverged_values_stay_in_the_table_exit_1(tmp_path, capsys):
     assert "already exists" in capsys.readouterr().err
 
 
+def test_warm_solver_is_the_solver_of_every_warm_start(tmp_path, capsys):
+    """--warm-solver ipopt: each chain's warm starts are IPOPT's (stopped here by a 2 s time limit,
+    honestly reported as not converged, so the chain goes on from the seed)."""
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY)
+    seed = tmp_path / "seed"
+    assert main(["solve", str(case), "--out", str(seed), "--quiet", "--no-plots"]) == 1
+    case.write_text(TINY.replace("stages = []", 'name = "ipopt"\nstages = ["optimal"]\ntime_limit_s = 2.0'))
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(case), "--param", "speed_mps=3.05,3.1", "--out", str(out), "--jobs", "1",
+                 "--warm-from", str(seed), "--warm-solver", "ipopt"]) == 1
+    for row in _rows(out):
+        summary = GaitSolution.load(out / row["dir"]).summary
+        assert [st["solver"] for st in summary["stages"]] == ["ipopt"] and summary["start"].startswith("warm")
+
+
 def _workers(pid: int) -> list[int]:
     """The sweep's worker processes (spawned multiprocessing children of ``pid``)."""
     children = [int(c) for task in Path(f"/proc/{pid}/task").iterdir()

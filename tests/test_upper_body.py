@@ -273,10 +273,13 @@ def test_infeasible_case_reports_violations_and_exits_1(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def upper_body_run(running_3_0):
-    """running_upper_body.toml warm-started from the session's 3.0 m/s solution (arms frozen)."""
+    """running_upper_body.toml warm-started from the session's 3.0 m/s solution (arms frozen), by
+    IPOPT: its transcription carries the yaw-moment goal as variables (SNOPT's plain form from the
+    same start reached a poorer optimum, 26 876 against 18 074, whose thorax still follows the pelvis
+    at 0.82 of the frozen gain)."""
     _, reference = running_3_0
     study = GaitStudy(load_case(CASES / "running_upper_body.toml"))
-    return study, study.solve(x0=reference, progress=False), reference
+    return study, study.solve(x0=reference, progress=False, warm_solver="ipopt"), reference
 
 
 def test_upper_body_counter_rotation(upper_body_run):
@@ -292,11 +295,13 @@ def test_upper_body_counter_rotation(upper_body_run):
     m = upper_body_metrics(solution, study.step)
     ref = upper_body_metrics(reference)
     assert abs(m.arm_same_leg_phase_deg) > 150.0 and m.arm_same_leg_correlation < -0.5, m
-    assert m.coupling_satisfied_fraction > 0.85, m
+    # Eq 10.3 is imposed at the grid samples (checked exactly above); at 250 Hz it holds over 83-97 % of
+    # the stride in the optima seen, as the sign changes between samples are not simultaneous.
+    assert m.coupling_satisfied_fraction > 0.8, m
     assert m.shoulder_flexion_range_deg > 10.0, m
-    # Arms frozen, the thorax follows ≈ half the pelvis's yaw (gain 0.44-0.47); with the formulation
-    # it follows less: counter-rotating, nearly still (gain 0.08) or at half the frozen gain (0.23-0.25),
-    # depending on the local optimum (docs/results_upper_body.md).
+    # Arms frozen, the thorax follows ≈ half the pelvis's yaw (gain 0.43-0.47); with the formulation
+    # on this path it turns slightly against it (gain −0.05; other optima: −0.07 cold, 0.08, and
+    # 0.23-0.36 for SNOPT's, docs/results_upper_body.md).
     assert ref.pelvis_thorax_yaw_correlation > 0.5 and ref.pelvis_thorax_yaw_gain > 0.3
-    assert m.pelvis_thorax_yaw_gain < 0.75 * ref.pelvis_thorax_yaw_gain, (m, ref.pelvis_thorax_yaw_gain)
+    assert m.pelvis_thorax_yaw_gain < 0.5 * ref.pelvis_thorax_yaw_gain, (m, ref.pelvis_thorax_yaw_gain)
     assert m.yaw_moment_rms_Nm < 0.4 * ref.yaw_moment_rms_Nm, (m.yaw_moment_rms_Nm, ref.yaw_moment_rms_Nm)

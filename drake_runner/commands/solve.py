@@ -62,6 +62,8 @@ def run(args) -> int:
     if not solution.converged:
         print(summary["violation_report"])
         print(f"NOT CONVERGED: {out}/summary.json records \"converged\": false", file=sys.stderr)
+        print(f"by how much the torque limits fall short: drake-runner strength {args.case} --warm-from {out}",
+              file=sys.stderr)
         return EXIT_NOT_CONVERGED
     print("converged")
     return 0

@@ -1,5 +1,5 @@
 """``drake-runner sweep CASE.toml --param NAME=START:STOP:STEP --out OUTDIR [--jobs N]
-[--warm-from DIR] [--scheduler ADDRESS] [--force]``: a case solved for each value of one setting.
+[--warm-from DIR] [--warm-solver ipopt] [--scheduler ADDRESS] [--force]``: a case solved for each value of one setting.
 
 ``--param`` names a ``[settings]`` field of the case (or a [model] or [subject] field:
 ``model.torque_scale``, ``subject.body_mass_kg``, ``subject.stature_m``) and its values: a range
@@ -27,6 +27,9 @@ def add_parser(subparsers) -> None:
                    help="parallel chains (default: core count, or the cluster's threads with --scheduler)")
     p.add_argument("--warm-from", metavar="DIR", default=None,
                    help="a solved results directory to start every chain from (default: cold start)")
+    p.add_argument("--warm-solver", choices=("snopt", "ipopt"), default="snopt",
+                   help="solver of the warm starts: snopt (default) for near neighbours, ipopt for steps far from "
+                        "feasible (as `solve --warm-solver`)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="run on this Dask distributed scheduler, e.g. tcp://127.0.0.1:8786 (needs the dask extra)")
     p.add_argument("--force", action="store_true", help="replace earlier results directories and tables")
@@ -40,7 +43,7 @@ def run(args) -> int:
     case = load_case(args.case)
     param = parse_param(args.param, case)
     cases = run_sweep(case, param, args.out, jobs=args.jobs, warm_from=args.warm_from,
-                      scheduler=args.scheduler, force=args.force)
+                      scheduler=args.scheduler, force=args.force, warm_solver=args.warm_solver)
     failed = [f"{param.name}={c.value}" for c in cases if not c.converged]
     if failed:
         print(f"NOT CONVERGED: {', '.join(failed)} (marked in {args.out}/summary.md)")

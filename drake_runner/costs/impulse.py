@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_runner.costs.squares import SampleSquaresGoal
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 
-class StrikeImpulse:
+class StrikeImpulse(SampleSquaresGoal):
     """f_I = Σ_strikes |R(t_strike)·Δt|², units of (N·s)²."""
 
     name = "impulse_squared"
+    # One or two strike samples cost a trial point next to nothing; as variables they changed IPOPT's
+    # path for the worse (running cold 3.0 m/s: 125 → 151 iterations, 3.5 m/s: 176 → 233).
+    as_variables = False
 
     def __init__(self, strike_samples: list[int], impact_duration_s: float, weight: float = 1.0):
         self.samples = [int(k) for k in strike_samples]
@@ -25,15 +29,12 @@ class StrikeImpulse:
         y, _ = evaluator.sample(k, np.asarray(x, float)[idx], False)
         return y[evaluator.dynamics.layout.slices["grf_force_W"]] * self.dt
 
-    def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
-        x = np.asarray(x, dtype=float)
+    def terms(self, evaluator: GridEvaluator) -> list[tuple[int, float]]:
+        return [(k, self.weight) for k in self.samples]
+
+    def residual_size(self, evaluator: GridEvaluator) -> int:
+        return 3
+
+    def residual(self, evaluator: GridEvaluator, y, dy):
         F = evaluator.dynamics.layout.slices["grf_force_W"]
-        f, g = 0.0, np.zeros(len(x)) if with_gradient else None
-        for k in self.samples:
-            idx = evaluator.sample_variables(k)
-            y, dy = evaluator.sample(k, x[idx], with_gradient)
-            impulse = y[F] * self.dt
-            f += self.weight * float(impulse @ impulse)
-            if with_gradient:
-                g[idx] += self.weight * 2.0 * self.dt * impulse @ dy[F]
-        return f, g
+        return y[F] * self.dt, (None if dy is None else dy[F] * self.dt)

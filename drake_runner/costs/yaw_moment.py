@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_runner.costs.squares import SampleSquaresGoal
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 from drake_runner.motion.grid import TimeGrid
 
@@ -68,7 +69,7 @@ def subset_trapezoid_weights(grid: TimeGrid, samples) -> np.ndarray:
     return w
 
 
-class YawMomentGoal:
+class YawMomentGoal(SampleSquaresGoal):
     """f_Y = w_Y Σ_k w_k (M_z(t_k) / (W L))² over the support ``samples`` (see module docstring)."""
 
     name = "yaw_moment_squared"
@@ -93,17 +94,15 @@ class YawMomentGoal:
         dF[2] -= self.scale * N * ds / (s * s)
         return m, np.concatenate([dF, self.scale * F / s])
 
-    def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
-        x = np.asarray(x, dtype=float)
-        f, g = 0.0, np.zeros(len(x)) if with_gradient else None
+    def terms(self, evaluator: GridEvaluator) -> list[tuple[int, float]]:
+        return [(int(k), self.weight * w) for k, w in zip(self.samples, self.weights_s) if w != 0.0]
+
+    def residual_size(self, evaluator: GridEvaluator) -> int:
+        return 1
+
+    def residual(self, evaluator: GridEvaluator, y, dy):
+        m, dm = self.moment(y)
+        if dy is None:
+            return np.array([m]), None
         rows = np.r_[self.F.start:self.F.stop, self.M.start:self.M.stop]
-        for k, w in zip(self.samples, self.weights_s):
-            if w == 0.0:
-                continue
-            idx = evaluator.sample_variables(int(k))
-            y, dy = evaluator.sample(int(k), x[idx], with_gradient)
-            m, dm = self.moment(y)
-            f += w * m * m
-            if with_gradient:
-                g[idx] += 2.0 * w * m * (dm @ dy[rows])
-        return self.weight * f, (None if g is None else self.weight * g)
+        return np.array([m]), (dm @ dy[rows])[None, :]

@@ -138,6 +138,12 @@ class _ScalarModel:
         self.num_points = len(points)
 
 
+def _cross(a, b):
+    """Column-wise a × b of (3, n) arrays (a may be (3, 1)); float or AutoDiffXd. np.cross's
+    axis handling cost more than the products on these small arrays."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 class WholeBodyDynamics:
     """Two-step ground-reaction inverse dynamics of a floating-base plant (float and AutoDiffXd)."""
 
@@ -200,7 +206,7 @@ class WholeBodyDynamics:
         A = np.column_stack(axes)
         M_P = _solve3(A.T, tau0[3:6])
         p_WP = m.rotation_joints[-1].frame_on_child().CalcPoseInWorld(context).translation()
-        M_O = M_P + np.cross(p_WP, f_W)
+        M_O = M_P + _cross(p_WP.reshape(3, 1), f_W.reshape(3, 1)).reshape(3)
 
         # Step 2: apply it to the supporting foot (or feet) and recover the joint torques.
         one, none = tau0[0] * 0.0 + 1.0, tau0[0] * 0.0
@@ -246,7 +252,7 @@ class WholeBodyDynamics:
             p = m.plant.CalcPointsPositions(context, body.body_frame(), p_BQ, m.world)   # (3, n)
             r = p - X_WB.translation().reshape(3, 1)
             p_WQ[members] = p.T
-            v_WQ[members] = V_WB.translational()[None, :] + np.cross(V_WB.rotational()[None, :], r.T)
+            v_WQ[members] = (V_WB.translational().reshape(3, 1) + _cross(V_WB.rotational().reshape(3, 1), r)).T
         p_WCm = m.plant.CalcCenterOfMassPositionInWorld(context)
         parts = [tau, base_residual, f_W, M_O, p_WQ, v_WQ, p_WCm, shares]
         return np.concatenate([np.asarray(p).reshape(-1) for p in parts])
