@@ -204,20 +204,25 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
 def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, options: SolveOptions) -> None:
     """One solver run from ``result.x``: "feasible" without the goals, "optimal"/"polish" with
     them, "strength" with them and every torque limit × a scale s, ``options.strength_weight``·s
-    added to the objective (its violations leave out the torque limits: x needs the scale it reaches, see
-    ``TorqueLimits.required_scale``); appends its ``StageReport`` and updates ``result.x`` and
+    added to the objective (its violations leave out the torque limits: x needs the scale it
+    reaches, see ``TorqueLimits.required_scale``); appends its ``StageReport`` and updates ``result.x`` and
     ``result.violations``."""
     evaluator = problem.evaluator
     prog, xvars = problem.build_program(with_goals=(stage != "feasible"), x0=result.x,
                                         sample_variables=(options.solver == "ipopt"),
-                                        torque_scale_weight=options.strength_weight if stage == "strength" else None)
+                                        torque_scale_weight=(options.strength_weight if stage == "strength"
+                                                             else None))
     prog.AddVisualizationCallback(_Progress(problem, stage, options), xvars)
     fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
     os.close(fd)
     solver, opts = _configure(options, log_path)
     evals0, dyn0 = evaluator.num_evaluations, evaluator.dynamics_time_s
     t0 = time.perf_counter()
-    out = solver.Solve(prog, None, opts)         # from the program's initial guess (x0 and its torques)
+    try:
+        out = solver.Solve(prog, None, opts)     # from the program's initial guess (x0 and its torques)
+        iterations = _iterations(log_path, options.solver)
+    finally:                                     # also on Ctrl-C: leave no solver log behind
+        os.unlink(log_path)
     wall = time.perf_counter() - t0
     x_stage = np.asarray(out.GetSolution(xvars), dtype=float)
     # A solver stopped before its first iterate (e.g. a time limit) may return NaN: keep the start.
@@ -229,12 +234,11 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
     violations = [v for v in problem.violations(x, tol=options.feasibility_tolerance * 10)
                   if stage != "strength" or v.group != TORQUE_LIMITS_GROUP]
     report = StageReport(stage, options.solver, bool(out.is_success()), status,
-                         _iterations(log_path, options.solver),
+                         iterations,
                          evaluator.num_evaluations - evals0, wall,
                          sum(problem.objective_terms(x).values()),
                          violations[0].amount if violations else 0.0,
                          evaluator.dynamics_time_s - dyn0)
-    os.unlink(log_path)
     result.stages.append(report)
     if options.verbose:
         print(f"  [{stage}] {status}: success={report.success} iterations={report.iterations} "

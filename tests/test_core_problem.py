@@ -97,6 +97,31 @@ def test_a_stage_stopped_before_its_first_iterate_keeps_the_start(toy):
     np.testing.assert_array_equal(result.x, x0)
 
 
+def test_no_solver_log_is_left_behind(toy, tmp_path, monkeypatch):
+    """Each stage's solver log lives in the temporary directory only while the stage runs: gone
+    after a solve and after a solve interrupted by Ctrl-C."""
+    import tempfile
+
+    import drake_runner.solve as solve_module
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    problem = _problem(toy, 0.5)
+    x0 = np.zeros(toy.num_variables)
+    solve(problem, x0, SolveOptions(solver="ipopt", stages=("optimal",), verbose=False))
+    assert not list(tmp_path.iterdir())
+
+    class Interrupted:
+        def Solve(self, *args):
+            assert list(tmp_path.glob("*.ipopt.log"))          # the log exists while solving
+            raise KeyboardInterrupt
+
+    configure = solve_module._configure
+    monkeypatch.setattr(solve_module, "_configure", lambda options, path: (Interrupted(), configure(options, path)[1]))
+    with pytest.raises(KeyboardInterrupt):
+        solve(problem, x0, SolveOptions(solver="ipopt", stages=("optimal",), verbose=False))
+    assert not list(tmp_path.iterdir())
+
+
 def test_polish_finishes_with_snopt_where_ipopt_stops(toy):
     """IPOPT refuses the toy (more equality rows than free variables: "too few degrees of
     freedom"); the polish stage hands its point to SNOPT, which solves it."""
