@@ -85,19 +85,16 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
             return y[channels] / unit, (dy[channels] / unit if jac else None)
 
         lower, upper = limits.bounds(k)
+        free, zero = np.full(len(channels), np.inf), np.zeros(len(channels))
         q_diag = 2.0 * objective_scale * weights_s[k] * c2[channels - tau.start] * unit ** 2
-        if torque_scale is None:
-            _add_output_variables(prog, evaluator, x_vars, k, torques, lower, upper, q_diag, x0,
+        bounds = (lower, upper) if torque_scale is None else (-free, free)
+        u = _add_output_variables(prog, evaluator, x_vars, k, torques, *bounds, q_diag, x0,
                                   "joint torque", TorqueEffort.name, patterns)
-            continue
-        free = np.full(len(channels), np.inf)
-        u = _add_output_variables(prog, evaluator, x_vars, k, torques, -free, free, q_diag, x0,
-                                  "joint torque", TorqueEffort.name, patterns)
-        eye = np.eye(len(channels))
-        A = np.block([[eye, -upper[:, None]], [eye, -lower[:, None]]])
-        zero = np.zeros(len(channels))
-        prog.AddLinearConstraint(A, np.r_[-free, zero], np.r_[zero, free],
-                                 np.r_[u, [torque_scale]]).evaluator().set_description("scaled joint torque limits")
+        if torque_scale is not None:                 # u − s·upper ≤ 0 ≤ u − s·lower
+            eye = np.eye(len(channels))
+            A = np.block([[eye, -upper[:, None]], [eye, -lower[:, None]]])
+            prog.AddLinearConstraint(A, np.r_[-free, zero], np.r_[zero, free], np.r_[u, [torque_scale]]
+                                     ).evaluator().set_description("scaled joint torque limits")
 
 
 def add_residual_variables(prog, evaluator: GridEvaluator, x_vars, goal: SampleSquaresGoal,
