@@ -8,30 +8,32 @@ with a quadratic cost Σ w·|v_k|² (IPOPT's transcription).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import numpy as np
 
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 
-class SampleSquaresGoal:
-    """f = Σ_(k, w) w·|r_k|²; subclasses give ``name``, ``terms`` and ``residual``."""
+class SampleSquaresGoal(ABC):
+    """f = Σ_(k, w) w·|r_k|²; subclasses give ``name``, ``terms``, ``residual_size`` and ``residual``."""
 
     name = "sum of squares"
     # Whether IPOPT's transcription gives the residuals variables (``constraints.sample_variables``):
     # worth it for a goal over many samples, whose AutoDiff pass every line-search trial would pay.
     as_variables = True
 
+    @abstractmethod
     def terms(self, evaluator: GridEvaluator) -> list[tuple[int, float]]:
         """(grid sample k, weight w) of every term; the weight carries the goal's units (often s)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def residual_size(self, evaluator: GridEvaluator) -> int:
         """Number of entries of each r_k."""
-        raise NotImplementedError
 
+    @abstractmethod
     def residual(self, evaluator: GridEvaluator, y: np.ndarray, dy: np.ndarray | None):
         """r_k at the packed sample y, and ∂r_k/∂x_k = (∂r/∂y)·dy when dy is given (else None)."""
-        raise NotImplementedError
 
     def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
         x = np.asarray(x, dtype=float)

@@ -83,6 +83,7 @@ class YawMomentGoal(SampleSquaresGoal):
         self.weight = weight
         layout = evaluator.dynamics.layout
         self.F, self.M = layout.slices["grf_force_W"], layout.slices["grf_moment_O_W"]
+        self._wrench_rows = np.r_[self.F.start:self.F.stop, self.M.start:self.M.stop]
 
     def moment(self, y: np.ndarray) -> tuple[float, np.ndarray]:
         """Normalised m_z at one packed sample y and ∂m_z/∂y on the six wrench rows (F then M_O)."""
@@ -104,5 +105,4 @@ class YawMomentGoal(SampleSquaresGoal):
         m, dm = self.moment(y)
         if dy is None:
             return np.array([m]), None
-        rows = np.r_[self.F.start:self.F.stop, self.M.start:self.M.stop]
-        return np.array([m]), (dm @ dy[rows])[None, :]
+        return np.array([m]), (dm @ dy[self._wrench_rows])[None, :]
