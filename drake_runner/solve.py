@@ -120,7 +120,7 @@ class _Progress:
         if not self.options.verbose or now - self.last < self.options.progress_period_s:
             return
         self.last = now
-        v = [w for w in self.problem.violations(x) if self.stage != "strength" or w.group != TORQUE_LIMITS_GROUP]
+        v = _stage_violations(self.problem, x, self.stage, 0.0)
         worst = f"{v[0].amount:.2e} ({v[0].group}: {v[0].label})" if v else "0"
         obj = sum(self.problem.objective_terms(x).values()) if self.stage != "feasible" else 0.0
         scale = (f"  torque scale {self.problem.torque_limits().required_scale(self.problem.evaluator, x)[0]:.4f}"
@@ -128,6 +128,12 @@ class _Progress:
         print(f"  [{self.stage}] eval {self.problem.evaluator.num_evaluations:5d}  "
               f"objective {obj:12.5g}{scale}  max violation {worst}  {now - self.t0:6.1f} s",
               file=sys.stderr, flush=True)
+
+
+def _stage_violations(problem: PredictionProblem, x, stage: str, tol: float) -> list[Violation]:
+    """The problem's violations above ``tol``; a "strength" stage's without the torque limits (its x
+    needs the scale it reaches, ``TorqueLimits.required_scale``)."""
+    return [v for v in problem.violations(x, tol=tol) if stage != "strength" or v.group != TORQUE_LIMITS_GROUP]
 
 
 def _configure(options: SolveOptions, log_path: str):
@@ -204,8 +210,7 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
 def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, options: SolveOptions) -> None:
     """One solver run from ``result.x``: "feasible" without the goals, "optimal"/"polish" with
     them, "strength" with them and every torque limit × a scale s, ``options.strength_weight``·s
-    added to the objective (its violations leave out the torque limits: x needs the scale it
-    reaches, see ``TorqueLimits.required_scale``); appends its ``StageReport`` and updates ``result.x`` and
+    added to the objective (``_stage_violations``); appends its ``StageReport`` and updates ``result.x`` and
     ``result.violations``."""
     evaluator = problem.evaluator
     prog, xvars = problem.build_program(with_goals=(stage != "feasible"), x0=result.x,
@@ -231,8 +236,7 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
     status = (f"SNOPT info {details.info} ({SNOPT_INFO.get(details.info, 'see the SNOPT manual')})"
               if options.solver == "snopt"
               else f"IPOPT status {details.status} ({IPOPT_STATUS.get(details.status, 'unknown')})")
-    violations = [v for v in problem.violations(x, tol=options.feasibility_tolerance * 10)
-                  if stage != "strength" or v.group != TORQUE_LIMITS_GROUP]
+    violations = _stage_violations(problem, x, stage, options.feasibility_tolerance * 10)
     report = StageReport(stage, options.solver, bool(out.is_success()), status,
                          iterations,
                          evaluator.num_evaluations - evals0, wall,
