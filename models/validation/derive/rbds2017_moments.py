@@ -38,15 +38,18 @@ peak hip flexion moments over the stride, peak knee extension and ankle plantar-
 runner's median over strides, then mean and SD over runners. Curves: 101 points over the stride, runner median,
 then mean and SD over runners.
 
-Checks (printed): (1) the ankle moment against the quasi-static moment of the plate wrench about the ankle axis
-(joint centre and axis from the model's pose), at the instant of the ankle's stance peak: foot inertia is small,
-so the two agree to a few per cent if force, kinematics and their timing are consistent; (2) the mean vertical
-residual force on the pelvis over the window / body weight (whole strides: about zero when the plate weight and
-the model mass agree); (3) at 3.5 m/s, our per-runner peaks against Fox's tracking torques.
+Checks (printed; the first two also in the notes): (1) at 5 % of each rearfoot strike (the dataset's foot-strike
+index, RFSI/LFSI) the centre of pressure lies under the heel marker - plate geometry, axes and force-marker timing;
+(2) the ankle moment against the quasi-static moment of the plate wrench about the ankle axis (joint centre and axis
+from the model's pose) at the instant of the ankle's stance peak: foot inertia is small, so the two agree to a few
+per cent if the wrench reached the foot as intended; (3) the mean vertical residual force on the pelvis over the
+window / body weight (whole strides: about zero when the plate weight and the model mass agree); (4) at 3.5 m/s, our
+per-runner peaks against Fox's tracking torques (one stride each, regularised, pelvis reserves).
 """
 
 from __future__ import annotations
 
+import csv
 import sys
 import tempfile
 from collections import defaultdict
@@ -102,15 +105,27 @@ class PlateRecord:
         self.m_LO_Nm = wrench[:, 3:] @ R_LP.T / 1000.0
         self.p_LO_m = (corners_mm.mean(axis=0) - R_LP @ origin_mm) / 1000.0
         points = np.array([p for _, p, _ in frames])
-        self.heel_height_m = {}
+        self.p_heel_m = {}
         for side, name in (("r", "R.Heel.Bottom"), ("l", "L.Heel.Bottom")):
             xyz, residual = points[:, labels.index(name), :3], points[:, labels.index(name), 3]
-            self.heel_height_m[side] = np.where(residual < 0, np.nan, xyz[:, 1] / 1000.0)
+            self.p_heel_m[side] = np.where(residual[:, None] < 0, np.nan, xyz / 1000.0)
+        self.heel_height_m = {side: p[:, 1] for side, p in self.p_heel_m.items()}
         self.time_s = np.arange(len(self.f_L_N)) / self.rate_hz
 
     def filtered(self) -> tuple[np.ndarray, np.ndarray]:
         b, a = butter(4, CUTOFF_HZ / (self.rate_hz / 2))
         return filtfilt(b, a, self.f_L_N, axis=0), filtfilt(b, a, self.m_LO_Nm, axis=0)
+
+    def event_filtered(self) -> tuple[np.ndarray, np.ndarray]:
+        b, a = butter(2, EVENT_CUTOFF_HZ / (self.rate_hz / 2))
+        return filtfilt(b, a, self.f_L_N, axis=0), filtfilt(b, a, self.m_LO_Nm, axis=0)
+
+    def cop_minus_heel_x_m(self, side: str, sample: int) -> float:
+        """Forward distance of the centre of pressure (on the belt surface, y = 0; 50 Hz wrench) from the heel marker."""
+        f_N, m_Nm = (x[sample] for x in self.event_filtered())
+        r_y = -self.p_LO_m[1]
+        cop_x = self.p_LO_m[0] + (m_Nm[2] + r_y * f_N[0]) / f_N[1]
+        return float(cop_x - self.p_heel_m[side][int(round(sample * self.marker_rate_hz / self.rate_hz)), 0])
 
     def sided_contacts(self) -> list[tuple[str, int, int]]:
         """(side, first, end) analog samples of each contact, the side by the lower heel at mid-contact."""
@@ -162,11 +177,12 @@ def write_external_loads(record: PlateRecord, sided: list[tuple[str, int, int]],
     return xml
 
 
-def write_filtered_coordinates(ik: dict[str, np.ndarray], directory: Path, stem: str) -> tuple[Path, dict]:
-    """The IK coordinates low-passed with the force's filter (IK adds frame-to-frame noise that the second
-    derivative would amplify), as a .mot in degrees."""
+def write_filtered_coordinates(ik: dict[str, np.ndarray], directory: Path, stem: str,
+                               cutoff_hz: float = CUTOFF_HZ) -> tuple[Path, dict]:
+    """The IK coordinates (degrees) low-passed with the force's filter (IK adds frame-to-frame noise that the second
+    derivative would amplify; 4th-order Butterworth, zero lag), as a .mot in degrees."""
     t = ik["time"]
-    b, a = butter(4, CUTOFF_HZ / (1.0 / np.mean(np.diff(t)) / 2))
+    b, a = butter(4, cutoff_hz / (1.0 / np.mean(np.diff(t)) / 2))
     filtered = {k: (v if k == "time" else filtfilt(b, a, v)) for k, v in ik.items()}
     names = list(filtered)
     data = np.column_stack([filtered[k] for k in names])
@@ -229,9 +245,10 @@ def ankle_static_moment_Nm(model_path: Path, ik: dict[str, np.ndarray], record: 
     return np.array(out)
 
 
-def strides(sided: list[tuple[str, int, int]], rate_hz: float, side: str, t0_s: float, t1_s: float):
-    """(onset, offset, next onset) in s of each stride of ``side`` inside [t0 + EDGE_S, t1 - EDGE_S] whose contacts
-    alternate with the other foot's."""
+def strides(sided: list[tuple[str, int, int]], time_s: np.ndarray, side: str, t0_s: float, t1_s: float,
+            edge_s: float = EDGE_S):
+    """(onset, offset, next onset) in s of each stride of ``side`` inside [t0 + edge_s, t1 - edge_s] whose contacts
+    (sample indices into ``time_s``) alternate with the other foot's."""
     out = []
     for k, (s_side, s, e) in enumerate(sided):
         if s_side != side:
@@ -239,8 +256,8 @@ def strides(sided: list[tuple[str, int, int]], rate_hz: float, side: str, t0_s: 
         nxt = next((j for j in range(k + 1, len(sided)) if sided[j][0] == side), None)
         if nxt is None or nxt != k + 2 or sided[k + 1][0] == side:
             continue
-        on, off, on_next = s / rate_hz, e / rate_hz, sided[nxt][1] / rate_hz
-        if t0_s + EDGE_S <= on and on_next <= t1_s - EDGE_S and on_next - on <= MAX_STRIDE_S:
+        on, off, on_next = time_s[s], time_s[e], time_s[sided[nxt][1]]
+        if t0_s + edge_s <= on and on_next <= t1_s - edge_s and on_next - on <= MAX_STRIDE_S:
             out.append((on, off, on_next))
     return out
 
@@ -260,6 +277,10 @@ def main(argv: list[str]) -> int:
     work = Path(argv[2]) if len(argv) == 3 else Path(tempfile.mkdtemp(prefix="rbds_id_"))
     work.mkdir(parents=True, exist_ok=True)
     mass = masses_kg(directory / "participantInfo.csv")
+    with open(directory / "participantInfo.csv", newline="") as f:
+        strike = {row["FileName"].replace("static.c3d", ""): row for row in csv.DictReader(f)
+                  if row["FileName"].endswith("static.c3d")}
+    heel_cop_m = defaultdict(list)
     per_runner: dict[str, dict[str, list[float]]] = {t: defaultdict(list) for t in SPEEDS}
     curves: dict[str, dict[str, list[np.ndarray]]] = {t: defaultdict(list) for t in SPEEDS}
     n_strides, ankle_ratio, residual_bw, tracking_pairs = defaultdict(int), defaultdict(list), [], defaultdict(list)
@@ -271,6 +292,11 @@ def main(argv: list[str]) -> int:
             continue
         record = PlateRecord(c3d_path)
         sided = record.sided_contacts()
+        # check (1): at 5 % of a rearfoot strike (the dataset's foot-strike index) the COP lies under the heel marker
+        rear = [(side, s, e) for side, s, e in sided if strike[runner][f"{side.upper()}FSI{trial[1:]}"] == "Rearfoot"]
+        if rear:
+            heel_cop_m[trial].append(float(np.nanmedian(
+                [record.cop_minus_heel_x_m(side, int(s + 0.05 * (e - s))) for side, s, e in rear])))
         filtered_path, ik = write_filtered_coordinates(read_mot(ik_path), work, stem)
         t0, t1 = float(ik["time"][0]), float(ik["time"][-1])
         moments = inverse_dynamics(model_path, filtered_path, write_external_loads(record, sided, work, stem), work, stem,
@@ -281,7 +307,7 @@ def main(argv: list[str]) -> int:
         values = defaultdict(list)
         stride_curves = defaultdict(list)
         for side in SIDES:
-            side_strides = strides(sided, record.rate_hz, side, t0, t1)
+            side_strides = strides(sided, record.time_s, side, t0, t1)
             for on, off, on_next in side_strides:
                 ts = np.linspace(on, on_next, 101)
                 stance = ts <= off
@@ -290,7 +316,7 @@ def main(argv: list[str]) -> int:
                     values[k].append(float(np.max(m[stance] if window == "stance" else m)))
                 for k, (stem_name, sign) in CURVES.items():
                     stride_curves[k].append(sign * np.interp(ts, t, moments[f"{stem_name}_{side}_moment"]) / mass[runner])
-            # check (1) on the right leg's strides: ID ankle moment vs the plate wrench's quasi-static moment
+            # check (2) on the right leg's strides: ID ankle moment vs the plate wrench's quasi-static moment
             if side == "r" and side_strides:
                 peaks = []
                 for on, off, _ in side_strides:
@@ -319,6 +345,10 @@ def main(argv: list[str]) -> int:
         r = np.array(ankle_ratio[trial])
         print(f"{trial}: ankle ID moment / quasi-static plate-wrench moment at the ankle peak, runner medians "
               f"{r.mean():.3f} +- {r.std(ddof=1):.3f} (n = {len(r)})")
+    for trial in SPEEDS:
+        d = np.array(heel_cop_m[trial])
+        print(f"{trial}: COP - heel marker (forward) at 5 % of rearfoot-strike contacts, runner medians "
+              f"{d.mean():+.3f} +- {d.std(ddof=1):.3f} m (n = {len(d)})")
     for k, pairs in tracking_pairs.items():
         ours, theirs = np.array(pairs).T
         print(f"T35 {k}: ours {ours.mean():.2f} +- {ours.std(ddof=1):.2f}, Fox tracking {theirs.mean():.2f} +- "
@@ -328,6 +358,7 @@ def main(argv: list[str]) -> int:
         population = f"{len(per_runner[trial]['peak_knee_extension_moment_Nm_kg'])} recreational runners " \
                      f"(RBDS001-028), treadmill {speed} m/s, own shoes"
         ratio = np.array(ankle_ratio[trial])
+        heel = np.array(heel_cop_m[trial])
         for k, v in per_runner[trial].items():
             v = np.array(v)
             entries.append(toml_blocks.measure(
@@ -335,7 +366,8 @@ def main(argv: list[str]) -> int:
                 f"internal net moment / body mass by inverse dynamics; GRF and markers both low-passed at 10 Hz; "
                 f"both legs, {n_strides[trial]} strides in all; runner median over strides, mean and SD over runners; "
                 f"check: ankle moment / quasi-static plate-wrench moment at its peak = {ratio.mean():.3f} "
-                f"+- {ratio.std(ddof=1):.3f}; see derive/rbds2017_moments.py"))
+                f"+- {ratio.std(ddof=1):.3f}; COP - heel marker at 5 % of the {len(heel)} rearfoot strikers' contacts "
+                f"{heel.mean():+.3f} +- {heel.std(ddof=1):.3f} m; see derive/rbds2017_moments.py"))
         for k, cs in curves[trial].items():
             cs = np.array(cs)
             out_curves.append(toml_blocks.curve(
