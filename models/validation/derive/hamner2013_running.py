@@ -11,6 +11,7 @@ runners' files for Fox 2024, R Soc Open Sci 11(5):231909; nothing of it is commi
       filter), V = 2, 3, 4, 5 m/s;
   ``ik/Run_V.mot`` - Fox's inverse kinematics of the dataset's markers (100 Hz; markers low-passed at 15 Hz by
       Hamner & Delp), on
+  ``model/static.trc`` - the runner's static standing trial (markers; none for subject20);
   ``model/subjectNN_adjusted_scaled.osim`` - the runner's scaled model (Hamner et al. 2010 full-body model,
       gait2392 legs - knee_angle negative in flexion - with a torso on a 3-DOF lumbar joint and arms); subject20 has
       none in model/, and his ``results/outputs/subject20_ikModel.osim`` (the same model without muscles, the one
@@ -29,8 +30,12 @@ angles per right stride as there (knee flexion = -knee_angle); joint moments as 
 to each calcaneus as provided; OpenSim InverseDynamicsTool, muscles excluded; both legs; knee extension =
 +knee_angle moment in this model). Trunk lean: the angle of the model torso's long (y) axis from vertical in the
 vertical plane of the pelvis's heading, forward positive, from the IK pose at every frame, mean over each right
-stride (the model torso is upright at zero coordinates). Each runner's value is the median over strides (or
-contacts); the entry is the mean and SD over the ten runners.
+stride. Checked against quiet standing: our IK of each runner's static trial (``model/static.trc``, every shared
+marker at weight 1; subject20 has none) reads the model torso within a few degrees of upright (printed; one
+static trial, subject11's, stands 25 deg bent and is an outlier in its markers too), and at 3 m/s the lean matches
+the pelvis-to-C7 marker line's lean relative to standing to 0.8 +- 2.2 deg (7 runners; checked once, not by this
+script) - so this is forward lean from upright standing. (derive/schreiber2019_walking.py, whose models read 11 deg forward in standing, subtracts it.)
+Each runner's value is the median over strides (or contacts); the entry is the mean and SD over the runners.
 """
 
 from __future__ import annotations
@@ -63,7 +68,8 @@ MOMENTS = {"peak_hip_extension_moment_Nm_kg": ("hip_flexion", -1.0, "stride"),
            "peak_hip_flexion_moment_Nm_kg": ("hip_flexion", 1.0, "stride"),
            "peak_knee_extension_moment_Nm_kg": ("knee_angle", 1.0, "stance"),
            "peak_ankle_plantarflexion_moment_Nm_kg": ("ankle_angle", -1.0, "stance")}
-MOMENT_CURVES = {"hip_extension_moment_Nm_kg": ("hip_flexion", -1.0), "knee_extension_moment_Nm_kg": ("knee_angle", 1.0),
+MOMENT_CURVES = {"hip_extension_moment_Nm_kg": ("hip_flexion", -1.0),
+                 "knee_extension_moment_Nm_kg": ("knee_angle", 1.0),
                  "ankle_plantarflexion_moment_Nm_kg": ("ankle_angle", -1.0)}
 ROTATIONAL, TRANSLATIONAL = 1, 2   # osim.Coordinate.MotionType
 
@@ -117,6 +123,33 @@ def rra_differences(subject: Path, moments: dict[str, np.ndarray], mass_kg: floa
     return out
 
 
+def standing_trunk_lean_deg(model_path: Path, static_trc: Path, work: Path, stem: str) -> float:
+    """Mean torso lean (as trunk_lean_deg) over the subject's static standing trial, by our IK with every marker
+    the model and the trial share at weight 1: how far from upright the model's torso frame is in quiet standing."""
+    model = osim.Model(str(model_path))
+    lines = static_trc.read_text().splitlines()
+    in_trial = {n.strip() for n in lines[3].split("\t")[2::3] if n.strip()}
+    markers = model.getMarkerSet()
+    tool = osim.InverseKinematicsTool()
+    tool.set_model_file(str(model_path))
+    tool.setMarkerDataFileName(str(static_trc))
+    for name in sorted(in_trial & {markers.get(i).getName() for i in range(markers.getSize())}):
+        task = osim.IKMarkerTask()
+        task.setName(name)
+        task.setWeight(1.0)
+        tool.getIKTaskSet().cloneAndAppend(task)
+    times = [float(line.split()[1]) for line in lines[5:] if line.strip()]
+    tool.setStartTime(times[0])
+    tool.setEndTime(times[-1])
+    out = work / f"{stem}_static_ik.mot"
+    tool.setOutputMotionFileName(str(out))
+    tool.set_results_directory(str(work))
+    tool.set_report_errors(False)
+    if not tool.run():
+        raise RuntimeError(f"{static_trc}: InverseKinematicsTool failed")
+    return float(np.mean(trunk_lean_deg(model_path, read_mot(out))))
+
+
 def plate_equivalent_N(grf: dict[str, np.ndarray]) -> np.ndarray:
     """The two feet's forces summed, as (mediolateral, forward, vertical) columns for trial_measures."""
     return np.column_stack([grf["R_ground_force_vz"] + grf["L_ground_force_vz"],
@@ -135,11 +168,15 @@ def main(argv: list[str]) -> int:
     curves = {v: defaultdict(list) for v in SPEEDS_MPS}
     counts = {v: defaultdict(int) for v in SPEEDS_MPS}
     rra_diff = defaultdict(list)
+    standing: dict[str, float] = {}
     for subject in sorted(p for p in directory.iterdir() if p.is_dir()):
-        model_path = next(p for p in (subject / "model" / f"{subject.name}_{k}.osim" for k in ("adjusted_scaled", "ikModel"))
-                          if p.exists())
+        candidates = (subject / "model" / f"{subject.name}_{k}.osim" for k in ("adjusted_scaled", "ikModel"))
+        model_path = next(p for p in candidates if p.exists())
         model = osim.Model(str(model_path))
         mass_kg = sum(model.getBodySet().get(i).getMass() for i in range(model.getBodySet().getSize()))
+        static_trc = subject / "model" / "static.trc"
+        if static_trc.exists():
+            standing[subject.name] = standing_trunk_lean_deg(model_path, static_trc, work, subject.name)
         for v, speed in SPEEDS_MPS.items():
             stem = f"{subject.name}_run{v}"
             grf_path, ik_path = subject / "expData" / f"Run_{v}_grf.mot", subject / "ik" / f"Run_{v}.mot"
@@ -197,6 +234,8 @@ def main(argv: list[str]) -> int:
             print(f"{stem}: {len(kin)} right strides, {len(moment_values['peak_knee_extension_moment_Nm_kg'])} "
                   f"moment strides, lean {per_runner[v]['trunk_lean_deg'][-1]:.1f} deg, "
                   + ", ".join(f"{k.split('_moment')[0][5:]} {np.median(x):.2f}" for k, x in moment_values.items()))
+    print("static standing trials, model torso lean (deg): "
+          + ", ".join(f"{k} {x:+.1f}" for k, x in sorted(standing.items())))
     for k, d in rra_diff.items():
         print(f"5 m/s {k}: ours - Fox RRA per stride, median {np.median(d):+.3f}, quartiles "
               f"{np.percentile(d, 25):+.3f} .. {np.percentile(d, 75):+.3f} (n = {len(d)})")
@@ -209,11 +248,16 @@ def main(argv: list[str]) -> int:
                 continue
             if k in MOMENTS:
                 d = rra_diff[k]
-                how = ("our inverse dynamics (both legs), runner median over strides; cross-check at 5 m/s: our right-leg "
-                       f"peak minus Fox 2024's RRA moment over his {len(d)} strides, median {np.median(d):+.2f} N m/kg"
-                       if d else "our inverse dynamics (both legs), runner median over strides")
+                how = "our inverse dynamics (both legs), runner median over strides"
+                if d:
+                    how += (f"; cross-check at 5 m/s: our right-leg peak minus Fox 2024's RRA moment over his {len(d)} "
+                            f"strides, median {np.median(d):+.2f} N m/kg")
             elif k == "trunk_lean_deg":
-                how = "torso long axis from vertical in the pelvis-heading plane, forward +, mean over each right stride, runner median"
+                st = np.array(sorted(standing.values()))
+                how = ("forward lean of the model torso's long axis from vertical in the pelvis-heading plane, mean "
+                       "over each right stride, runner median; the model torso reads upright in standing: in the "
+                       f"runners' static trials (our IK) median {np.median(st):+.1f} deg, {np.sum(np.abs(st) < 5)} of "
+                       f"{len(st)} within 5 deg")
             elif k in ("knee_flexion_at_contact_deg", "stance_knee_flexion_peak_deg", "swing_knee_flexion_peak_deg",
                        "hip_flexion_peak_deg", "hip_extension_peak_deg", "ankle_dorsiflexion_peak_stance_deg"):
                 how = "IK angles over right strides from force-plate strikes, runner median"
