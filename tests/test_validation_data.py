@@ -8,6 +8,7 @@ import re
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 VALIDATION = Path(__file__).resolve().parents[1] / "models" / "validation"
@@ -103,3 +104,25 @@ def test_walking_timing_is_consistent():
             assert v["duty_factor"] == pytest.approx(v["contact_time_s"] / (2 * v["step_time_s"]), rel=0.01)
             checked += 1
     assert checked >= 3
+
+
+@pytest.mark.parametrize("gait", ["running", "walking"])
+def test_stance_curves_obey_the_impulse_balance(gait):
+    """Over a stride each foot carries body weight for its share of the time: the stance-average of a source's
+    vertical GRF curve x contact time = BW x step time (within 5 %), and its forward GRF averages to zero over stance
+    at steady speed (within 0.02 BW), for each source that gives the curves and the timing at one speed."""
+    timing: dict[tuple[str, float], dict[str, float]] = {}
+    for m in _load(gait)["measure"]:
+        timing.setdefault((m["citation"], m["speed_mps"]), {})[m["id"]] = m["mean"]
+    checked = 0
+    for c in _load(f"{gait}_curves")["curve"]:
+        t = timing.get((c["citation"], c["speed_mps"]), {})
+        if c["domain"] != "stance" or not {"contact_time_s", "step_time_s"} <= t.keys():
+            continue
+        mean_over_stance = float(np.trapezoid(c["mean"], c["percent"]) / 100.0)
+        if c["id"] == "vertical_grf_bw":
+            assert mean_over_stance * t["contact_time_s"] / t["step_time_s"] == pytest.approx(1.0, abs=0.05)
+            checked += 1
+        elif c["id"] == "anterior_grf_bw":
+            assert abs(mean_over_stance) < 0.02
+    assert checked >= 2
