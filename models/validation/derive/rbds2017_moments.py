@@ -33,8 +33,8 @@ a second pass at 10 Hz leaves the content below 6 Hz within 1 %). OpenSim's Inve
 off, muscles excluded) then gives the net joint moments. Moments / participantInfo mass; hip extension = -hip_flexion
 moment, knee extension = -knee_angle moment, ankle plantar flexion = -ankle_angle moment.
 
-Per stride (foot strike to the same foot's next strike, both legs, inside the IK window less 0.15 s at each end): peak hip extension and
-peak hip flexion moments over the stride, peak knee extension and ankle plantar-flexion moments in stance; each
+Per stride (foot strike to the same foot's next strike, both legs, inside the IK window less 0.15 s at each end):
+peak hip extension and peak hip flexion moments over the stride, peak knee extension and ankle plantar-flexion moments in stance; each
 runner's median over strides, then mean and SD over runners. Curves: 101 points over the stride, runner median,
 then mean and SD over runners.
 
@@ -121,7 +121,7 @@ class PlateRecord:
         return filtfilt(b, a, self.f_L_N, axis=0), filtfilt(b, a, self.m_LO_Nm, axis=0)
 
     def cop_minus_heel_x_m(self, side: str, sample: int) -> float:
-        """Forward distance of the centre of pressure (on the belt surface, y = 0; 50 Hz wrench) from the heel marker."""
+        """Forward distance, m, of the centre of pressure (belt surface y = 0; 50 Hz wrench) from the heel marker."""
         f_N, m_Nm = (x[sample] for x in self.event_filtered())
         r_y = -self.p_LO_m[1]
         cop_x = self.p_LO_m[0] + (m_Nm[2] + r_y * f_N[0]) / f_N[1]
@@ -299,8 +299,8 @@ def main(argv: list[str]) -> int:
                 [record.cop_minus_heel_x_m(side, int(s + 0.05 * (e - s))) for side, s, e in rear])))
         filtered_path, ik = write_filtered_coordinates(read_mot(ik_path), work, stem)
         t0, t1 = float(ik["time"][0]), float(ik["time"][-1])
-        moments = inverse_dynamics(model_path, filtered_path, write_external_loads(record, sided, work, stem), work, stem,
-                                   t0, t1)
+        loads = write_external_loads(record, sided, work, stem)
+        moments = inverse_dynamics(model_path, filtered_path, loads, work, stem, t0, t1)
         t = moments["time"]
         weight_N = mass[runner] * G_M_S2
         residual_bw.append(float(np.mean(moments["pelvis_ty_force"])) / weight_N)
@@ -315,7 +315,8 @@ def main(argv: list[str]) -> int:
                     m = sign * np.interp(ts, t, moments[f"{stem_name}_{side}_moment"]) / mass[runner]
                     values[k].append(float(np.max(m[stance] if window == "stance" else m)))
                 for k, (stem_name, sign) in CURVES.items():
-                    stride_curves[k].append(sign * np.interp(ts, t, moments[f"{stem_name}_{side}_moment"]) / mass[runner])
+                    m = np.interp(ts, t, moments[f"{stem_name}_{side}_moment"])
+                    stride_curves[k].append(sign * m / mass[runner])
             # check (2) on the right leg's strides: ID ankle moment vs the plate wrench's quasi-static moment
             if side == "r" and side_strides:
                 peaks = []
