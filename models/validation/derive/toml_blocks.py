@@ -73,3 +73,22 @@ def replace_section(path: Path, owner: str, text: str) -> None:
     else:
         new = old + ("\n" if old and not old.endswith("\n\n") else "") + block
     path.write_text(new)
+
+
+def stance_event(id: str, gait: str, speed_mps: float, mean: float, sd: float, n: int, foot_strike: str,
+                 footwear: str, population: str, citation: str, note: str) -> str:
+    """One ``[[event]]`` entry of ``models/stance_events.toml``."""
+    return "\n".join([
+        "[[event]]",
+        f"id = {_string(id)}",
+        f"gait = {_string(gait)}",
+        f"speed_mps = {_number(speed_mps)}",
+        f"mean = {_number(mean)}",
+        f"sd = {_number(sd, 3)}",
+        f"n = {int(n)}",
+        f"foot_strike = {_string(foot_strike)}",
+        f"footwear = {_string(footwear)}",
+        f"population = {_string(population)}",
+        f"citation = {_string(citation)}",
+        f"note = {_string(note)}",
+    ]) + "\n"
