@@ -17,6 +17,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
 
     [model]                            # optional
     limit_set = "running"              # "running" | "upper_body" | "walking" (default: the gait's)
+    strength = "measured"              # "measured" (default) | "dynamometry" | "thesis" (Table 7.5, the seeds' cases)
     torque_scale = 1.0                 # > 0 … 10, multiplies every torque limit
     [model.joint_limit_overrides_deg]  # joint name or Q number = [lower, upper] in DEGREES
     r_knee_flexion = [10.0, 71.0]
@@ -64,6 +65,7 @@ from drake_runner.gait.settings import settings_from_table
 from drake_runner.gaits import gait
 from drake_runner.solve import SOLVERS, STAGES, SolveOptions
 from drake_runner.dynamics.grid_evaluator import DERIVATIVES
+from drake_runner.model.human import STRENGTH_SETS
 
 LIMIT_SETS = ("running", "upper_body", "walking")
 REFERENCE_STATURE_M = 1.77
@@ -95,6 +97,7 @@ class GaitCase:
     stature_m: float | None = None
     body_mass_kg: float | None = None
     limit_set: str = "running"
+    strength: str = "measured"
     torque_scale: float = 1.0
     joint_limit_overrides_deg: dict[str, tuple[float, float]] = field(default_factory=dict)
     loads: tuple[LoadSpec, ...] = ()
@@ -111,7 +114,8 @@ class GaitCase:
         """The human of this case (subject scaling, limit set, torque scale, overrides)."""
         from drake_runner.model.human import build_human
 
-        return build_human(limit_set=self.limit_set, stature_m=self.stature_m, body_mass_kg=self.body_mass_kg,
+        return build_human(limit_set=self.limit_set, strength=self.strength, stature_m=self.stature_m,
+                           body_mass_kg=self.body_mass_kg,
                            torque_scale=self.torque_scale,
                            joint_limit_overrides=self.joint_limit_overrides_rad() or None,
                            with_scene_graph=with_scene_graph)
@@ -148,7 +152,7 @@ class GaitCase:
                    if v is not None}
         if subject:
             out["subject"] = subject
-        out["model"] = {"limit_set": self.limit_set, "torque_scale": self.torque_scale,
+        out["model"] = {"limit_set": self.limit_set, "strength": self.strength, "torque_scale": self.torque_scale,
                         "joint_limit_overrides_deg": {k: list(v) for k, v in self.joint_limit_overrides_deg.items()}}
         out["loads"] = [{"name": s.name, "segment": s.segment, "point_m": list(s.point_m),
                          "force_N": list(s.force_N)} for s in self.loads]
@@ -297,8 +301,9 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
 
     # [model]
     model = data.get("model", {})
-    c.keys(model, "model", ("limit_set", "torque_scale", "joint_limit_overrides_deg"))
+    c.keys(model, "model", ("limit_set", "strength", "torque_scale", "joint_limit_overrides_deg"))
     limit_set = c.string("model.limit_set", model.get("limit_set", entry.limit_set), LIMIT_SETS)
+    strength = c.string("model.strength", model.get("strength", "measured"), STRENGTH_SETS)
     torque_scale = c.number("model.torque_scale", model.get("torque_scale", 1.0), 0.0, 10.0, lo_open=True)
     overrides_raw = model.get("joint_limit_overrides_deg", {})
     if not isinstance(overrides_raw, dict):
@@ -351,7 +356,12 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
     solver = data.get("solver", {})
     c.keys(solver, "solver", _SOLVER_KEYS)
     defaults = SolveOptions()
-    solver_name = c.string("solver.name", solver.get("name", defaults.solver), SOLVERS)
+    # measured strength: its limits need the lifted form, so IPOPT unless a case says
+    solver_name = c.string("solver.name", solver.get("name", defaults.solver if strength == "thesis" else "ipopt"),
+                           SOLVERS)
+    if strength != "thesis" and solver_name != "ipopt":
+        c.fail("solver.name", solver_name, f"model.strength = {strength!r} (limits that depend on angle, velocity and "
+                                           "tendon stretch) needs 'ipopt'")
     feas = c.number("solver.feasibility_tolerance", solver.get("feasibility_tolerance", defaults.feasibility_tolerance),
                     0.0, 1.0, lo_open=True)
     opt = c.number("solver.optimality_tolerance", solver.get("optimality_tolerance", defaults.optimality_tolerance),
@@ -372,5 +382,5 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
                            derivatives=derivatives)
 
     return GaitCase(settings=settings, motion=motion, name=name, description=description, stature_m=stature,
-                       body_mass_kg=mass, limit_set=limit_set, torque_scale=torque_scale,
+                       body_mass_kg=mass, limit_set=limit_set, strength=strength, torque_scale=torque_scale,
                        joint_limit_overrides_deg=overrides, loads=tuple(loads), solver=options, source=source)

@@ -11,7 +11,7 @@ from drake_runner.errors import InputError
 # Each entry names a module in drake_runner.commands exposing
 # ``add_parser(subparsers) -> None`` (which calls ``set_defaults(run=run)``) and
 # ``run(args) -> int``.
-COMMANDS = ("model", "view_model", "solve", "strength", "play", "export", "report", "compare", "sweep")
+COMMANDS = ("model", "view_model", "solve", "strength", "play", "export", "report", "validate", "compare", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_runner.constraints.actuation import StrengthLimits
 from drake_runner.constraints.base import GridConstraint, LinearConstraint, Violation, excess_over_bounds
 from drake_runner.constraints.limits import TORQUE_LIMITS_GROUP, TorqueLimits
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
@@ -38,6 +39,7 @@ class PredictionProblem:
     bound_labels: list[str] | None = None
     objective_scale: float = 1.0                                  # solver sees goals × this
     limit_scale: LimitScale | None = None                         # torque limits × a variable (strength)
+    strength: StrengthLimits | None = None                        # measured torque limits (torque generators)
     # what the transcription keeps between programs built from this problem (sparsity patterns)
     transcription_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -53,6 +55,13 @@ class PredictionProblem:
         scaled = dataclasses.replace(self, limit_scale=LimitScale(weight, upper))
         scaled.transcription_cache = self.transcription_cache      # same rows, same sparsity
         return scaled
+
+    def relaxed(self) -> "PredictionProblem":
+        """This problem with its measured strength limits not enforced (their torque box stays):
+        the cold start's first dynamic stage, from which the limits are then imposed."""
+        relaxed = dataclasses.replace(self, strength=StrengthLimits(self.strength.actuation, enforced=False))
+        relaxed.transcription_cache = self.transcription_cache
+        return relaxed
 
     def progress_note(self, x: np.ndarray) -> str:
         """What a progress line adds at x: the torque-limit scale x needs when the limits are scaled."""
@@ -85,6 +94,8 @@ class PredictionProblem:
             keep(_worst(c.group, c.A @ x, c.lower, c.upper, c.labels))
         if self.x_lower is not None:
             keep(_worst("joint angle limits", x, self.x_lower, self.x_upper, self.bound_labels))
+        if self.strength is not None and self.strength.enforced:
+            keep(self.strength.worst_violation(self.evaluator, x))
         return sorted(found.values(), key=lambda v: -v.amount)
 
     def active_constraints(self, x: np.ndarray, tol: float = 1e-4) -> dict[str, int]:
@@ -104,6 +115,10 @@ class PredictionProblem:
             count(c.group, c.A @ x, c.lower, c.upper)
         if self.x_lower is not None:
             count("joint angle limits", x, self.x_lower, self.x_upper)
+        if self.strength is not None and self.strength.enforced:
+            n = self.strength.active_rows(self.evaluator, x, tol)
+            if n:
+                counts[self.strength.group] = n
         return counts
 
 

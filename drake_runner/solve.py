@@ -28,7 +28,9 @@ from drake_runner.problem import PredictionProblem, format_violation_report
 from drake_runner.transcription import transcribe
 
 SOLVERS = ("snopt", "ipopt")
-STAGES = ("feasible", "optimal")   # without the goals (a feasible point), then with them
+# without the goals (a feasible point); with them but without measured strength limits (a problem
+# that has them: its cold start's first dynamic stage); the whole problem
+STAGES = ("feasible", "relaxed", "optimal")
 # What the exit codes mean (IPOPT 3.14's SolverReturn, as drake 1.51 reports it; SNOPT 7's INFO).
 IPOPT_STATUS = {0: "success", 1: "iteration limit", 2: "CPU time limit", 3: "wall time limit",
                 4: "stopped at tiny step", 5: "acceptable point", 6: "local infeasibility",
@@ -202,9 +204,14 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
 
 
 def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, options: SolveOptions) -> None:
-    """One solver run from ``result.x``: "feasible" without the goals, "optimal"/"polish" with
-    them; appends its ``StageReport`` and updates ``result.x`` and ``result.violations``."""
+    """One solver run from ``result.x``: "feasible" without the goals, "relaxed" with them but
+    without measured strength limits, "optimal"/"polish" the whole problem; appends its
+    ``StageReport`` and updates ``result.x`` and ``result.violations``."""
     evaluator = problem.evaluator
+    if stage == "relaxed":
+        if problem.strength is None:
+            raise InputError("stage 'relaxed' relaxes measured strength limits: this problem has none")
+        problem = problem.relaxed()
     prog, xvars = transcribe(problem, options.solver, with_goals=(stage != "feasible"), x0=result.x)
     prog.AddVisualizationCallback(_Progress(problem, stage, options), xvars)
     fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")

@@ -124,8 +124,14 @@ class GaitStudy:
         if warm_up is None and x0 is not None and options.stages:
             # By default a warm start is polished by SNOPT's active-set SQP, which exploits a nearby
             # solution; IPOPT's interior point pushes it back into the interior and takes many times
-            # longer for the same step (benchmarks/running.py times the SNOPT warm start).
-            options = dataclasses.replace(options, solver=warm_solver, stages=("optimal",))
+            # longer for the same step (benchmarks/running.py times the SNOPT warm start). Measured
+            # strength limits need IPOPT's form.
+            solver = "ipopt" if self.problem.strength is not None else warm_solver
+            options = dataclasses.replace(options, solver=solver, stages=("optimal",))
+        elif warm_up is not None and self.problem.strength is not None and "relaxed" not in options.stages:
+            # From the kinematic warm-up the torques are far from any strength surface (a strike
+            # without dynamics): the limits are imposed only once the goals have shaped the motion.
+            options = dataclasses.replace(options, stages=("relaxed",) + tuple(options.stages))
         result = self.solve_from(warm_up, x_start, options)
         return GaitSolution.from_gait(self.gait, result.x, result=result, case=self.case, start=start)
 

@@ -35,8 +35,10 @@ import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import MathematicalProgram
 
+from drake_runner.constraints.actuation import Actuation
 from drake_runner.constraints.base import GridConstraint
-from drake_runner.constraints.limits import TorqueLimits
+from drake_runner.constraints.limits import TORQUE_SCALE_NM, TorqueLimits
+from drake_runner.costs.activation import ActivationEffort
 from drake_runner.costs.effort import TorqueEffort
 from drake_runner.costs.squares import SampleSquaresGoal
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
@@ -54,6 +56,9 @@ def transcribe(problem: PredictionProblem, solver: str, with_goals: bool = True,
     if given (and the lifted variables at the outputs of x0); ``with_goals=False`` is the seeds'
     first stage (constant objective). Returns (program, x's variables); x are the first variables."""
     lifted = solver in LIFTED_SOLVERS
+    if problem.strength is not None and not lifted:
+        raise InputError(f"solver {solver!r}: measured torque limits (joint strength that depends on angle, velocity "
+                         f"and tendon stretch) need the lifted form of {', '.join(LIFTED_SOLVERS)}")
     if problem.limit_scale is not None and not (lifted and with_goals and problem.torque_limits() is not None):
         raise InputError(f"solver {solver!r}: a torque-limit scale (the strength study) needs goals, one "
                          f"torque-limit family and the lifted form of {', '.join(LIFTED_SOLVERS)}")
@@ -67,6 +72,11 @@ def transcribe(problem: PredictionProblem, solver: str, with_goals: bool = True,
     for c in problem.linear_constraints:
         prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
     constraints, goals = problem.path_constraints, problem.goals if with_goals else []
+    if lifted and problem.strength is not None:
+        efforts = [g for g in goals if isinstance(g, (TorqueEffort, ActivationEffort))]
+        add_actuation(prog, evaluator, x, problem.strength.actuation, efforts, problem.objective_scale, x0, cache,
+                      limits=problem.strength.enforced)
+        goals = [g for g in goals if g not in efforts]
     if lifted and goals:
         limits = problem.torque_limits()
         if limits is not None:
@@ -252,6 +262,69 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
             A = np.block([[eye, -upper[:, None]], [eye, -lower[:, None]]])
             prog.AddLinearConstraint(A, np.r_[-free, zero], np.r_[zero, free], np.r_[u, [torque_scale]]
                                      ).evaluator().set_description("scaled joint torque limits")
+
+
+def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, efforts: list, objective_scale: float,
+                  x0: np.ndarray | None, patterns: dict, limits: bool = True) -> None:
+    """The body's torques as variables u_k = τ_k(x)/100 N·m at every sample (``_add_output_variables``),
+    the torque effort a quadratic in them, and per sample k, from x_k and the torque variables of
+    its window (no dynamics): with ``limits`` the strength limits −1 ≤ a_k ≤ 1 as rows, and the
+    activation effort's term w·|a_k|² as a cost (``constraints.actuation``, ``costs.activation``)."""
+    channels = actuation.tau_channels
+    tau = evaluator.dynamics.layout.slices["tau"]
+    torque_efforts = [e for e in efforts if isinstance(e, TorqueEffort)]
+    c2 = sum(e.weight * e.c2 for e in torque_efforts) if torque_efforts else np.zeros(tau.stop - tau.start)
+    unit = TORQUE_SCALE_NM
+    box = actuation.torque_box_Nm / unit
+    us = []
+    for k in range(actuation.num_samples):
+        def torques(x_k, jac, k=k):
+            y, dy = evaluator.sample(k, x_k, jac)
+            return y[channels] / unit, (dy[channels] / unit if jac else None)
+
+        q_diag = 2.0 * objective_scale * evaluator.grid.weights_s[k] * c2[channels - tau.start] * unit ** 2
+        us.append(_add_output_variables(prog, evaluator, x_vars, k, torques, -box, box, q_diag, x0,
+                                        "joint torque", TorqueEffort.name, patterns))
+    weights = {k: w for e in efforts if isinstance(e, ActivationEffort) for k, w in e.terms(evaluator)}
+    nb = len(channels)
+    for k in range(actuation.num_samples):
+        window = actuation.window(k)
+        columns = evaluator.sample_variables(k)
+        nx = len(columns)
+        variables = np.r_[x_vars[columns], np.concatenate([us[j] for j in window])]
+
+        def activations(z, jac, k=k, window=window, nx=nx):
+            a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:].reshape(len(window), nb) * unit, jac)
+            return a, (np.hstack([da_dx, da_dtau * unit]) if jac else None)
+
+        if limits:
+            binding = prog.AddConstraint(_drake_function(activations), -np.ones(nb), np.ones(nb), variables,
+                                         description=f"t={evaluator.grid.times_s[k]:.4f}s: joint strength")
+            binding.evaluator().SetGradientSparsityPattern(_activation_pattern(actuation, k, nx, len(window)))
+        w = weights.get(k, 0.0)
+        if w > 0.0:
+            def cost(z, jac, activations=activations, w=w):
+                a, J = activations(z, jac)
+                return np.array([objective_scale * w * float(a @ a)]), (None if J is None else
+                                                                        (2.0 * objective_scale * w * a) @ J)
+            wrapped = _drake_function(cost)
+            prog.AddCost(lambda z, wrapped=wrapped: wrapped(z)[0], variables,
+                         description=ActivationEffort.name)
+
+
+def _activation_pattern(actuation: Actuation, k: int, nx: int, window_size: int) -> list[tuple[int, int]]:
+    """(row, column) pairs that can be non-zero in ∂a_k/∂(x_k, u_window): each DOF's own control
+    points (moving DOFs) and its own torque at each window sample."""
+    ev = actuation.evaluator
+    nc = len(ev._sample_cols[k])
+    nb = actuation.actuators.num_dofs
+    pairs = []
+    for j in range(nb):
+        a = int(actuation.active_of_dof[j])
+        if a >= 0:
+            pairs += [(j, a * nc + c) for c in range(nc)]
+        pairs += [(j, nx + i * nb + j) for i in range(window_size)]
+    return pairs
 
 
 def add_residual_variables(prog, evaluator: GridEvaluator, x_vars, goal: SampleSquaresGoal,

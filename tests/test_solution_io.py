@@ -15,6 +15,7 @@ from drake_runner.results.solution import PLOT_FILES, GaitSolution
 
 TINY = {"motion": "running", "name": "tiny",
         "settings": {"speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0},
+        "model": {"strength": "thesis"},
         "loads": [{"name": "pack", "segment": "thorax", "point_m": [-0.15, 0.0, 0.14], "weight_N": 100.0}],
         "solver": {"stages": []}}
 ISSUE_4_KEYS = {"speed_mps", "step_length_m", "step_time_s", "flight_time_s", "converged", "solver", "iterations",

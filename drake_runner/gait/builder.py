@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_runner.constraints.actuation import Actuation, StrengthLimits
 from drake_runner.constraints.balance import FrictionCone, zero_wrench_in_flight, zmp_in_polygon
 from drake_runner.constraints.limits import torque_limits
 from drake_runner.constraints.selection import selection_constraint
@@ -38,6 +39,7 @@ BASE_RANGE = {"base_y": (-0.3, 0.3), "base_z": (0.5, 1.4), "base_yaw": (-0.8, 0.
               "base_pitch": (-0.8, 0.8), "base_roll": (-0.6, 0.6)}
 CONTACT_GROUP = "foot contact (placement and no slip)"
 CLEARANCE_GROUP = "ground penetration and clearance"
+NUM_BASE = 6   # the virtual base's coordinates come first
 KINEMATIC_GROUPS = (CONTACT_GROUP, CLEARANCE_GROUP)
 C1_SAMPLE_GAP_S = STRIKE_GAP_S / 10   # at a double knot t, the sample t − this ends the phase before it
 
@@ -144,15 +146,19 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
     active = model.active_indices(spec.freeze_set)
     evaluator = GridEvaluator(dynamics, motion, grid, active, model.q_neutral(spec.freeze_set), schedule.supports)
     weight_N = supported_weight_N(model.total_mass_kg, loads)
-    context = GaitContext(model, layout, evaluator, schedule, weight_N)
+    actuation = (None if model.actuators is None
+                 else Actuation.on(model.actuators, evaluator, schedule.strike_samples, model.q_lower[NUM_BASE:],
+                                   model.q_upper[NUM_BASE:]))
+    context = GaitContext(model, layout, evaluator, schedule, weight_N, actuation)
     constraints = [
         selection_constraint(CONTACT_GROUP, layout.size, schedule.contact_rows),
         selection_constraint(CLEARANCE_GROUP, layout.size, schedule.clearance_rows),
         zmp_in_polygon(layout, schedule.polygons, weight_N, spec.ground),
         FrictionCone(layout, schedule.support_samples, spec.contact.friction_coefficient, weight_N, spec.ground),
         zero_wrench_in_flight(layout, schedule.flight_tolerance_bw, weight_N, model.stature_m),
-        torque_limits(layout, model, range(grid.num_samples)),
     ]
+    if actuation is None:   # the constant limits of a table; a measured set's limits are the actuators'
+        constraints.append(torque_limits(layout, model, range(grid.num_samples)))
     constraints = [c for c in constraints if len(c.samples)]
     for recipe in spec.constraints:
         constraints += recipe(context)
@@ -164,7 +170,8 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
     for recipe in spec.linear_constraints:
         linear += recipe(context)
     lower, upper, labels = variable_bounds(model, active, spec, disc.num_control_points)
-    problem = PredictionProblem(evaluator, goals, constraints, linear, lower, upper, labels, spec.objective_scale)
+    problem = PredictionProblem(evaluator, goals, constraints, linear, lower, upper, labels, spec.objective_scale,
+                                strength=None if actuation is None else StrengthLimits(actuation))
     return BuiltGait(spec, problem, model, loads, schedule)
 
 

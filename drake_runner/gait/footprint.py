@@ -10,6 +10,9 @@ from drake_runner.ground import GroundPlane
 from drake_runner.model.human import HumanModel
 
 PARTS = ("heel", "ball", "toe")
+# The heel pad under a foot hinging about its heel line: 20 % of heel → ball (≈ 3 cm on the reference
+# foot, the loaded length of a shod heel at heel strike).
+HEEL_PAD_FRACTION = 0.2
 SIDES = ("center", "medial", "lateral")
 
 
@@ -64,9 +67,14 @@ class Footprint:
 
     def region(self, phase: str) -> np.ndarray:
         """Support polygon (n, 2), counter-clockwise, for ``phase``: "strike" (rear half of the
-        foot, heel to mid-foot), "mid" (whole foot) or "toe_off" (ball to toe)."""
+        foot, heel to mid-foot), "heel" (the heel pad, while the foot hinges about the heel line:
+        from the heel points ``HEEL_PAD_FRACTION`` of the way to the ball), "mid" (whole foot) or
+        "toe_off" (ball to toe)."""
         p = self.p_W
-        if phase == "strike":
+        if phase == "heel":
+            pad = [p[f"heel_{s}"] + HEEL_PAD_FRACTION * (p[f"ball_{s}"] - p[f"heel_{s}"]) for s in ("medial", "lateral")]
+            pts = [p["heel_medial"], p["heel_lateral"], *pad]
+        elif phase == "strike":
             mid = [(p[f"heel_{s}"] + p[f"ball_{s}"]) / 2 for s in ("medial", "lateral")]
             pts = [p["heel_medial"], p["heel_lateral"], *mid]
         elif phase == "mid":

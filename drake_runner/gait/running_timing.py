@@ -21,6 +21,8 @@ class RunningTiming:
     step_length_m: float
     step_time_s: float
     flight_time_s: float
+    foot_flat_fraction: float = 1.0 / 3.0   # end of the strike phase, as a fraction of support
+    heel_off_fraction: float = 2.0 / 3.0    # end of mid-support (the heel rises), as a fraction of support
 
     @property
     def support_time_s(self) -> float:
@@ -31,9 +33,10 @@ class RunningTiming:
         return 60.0 / self.step_time_s
 
     def phase_boundaries_s(self) -> tuple[float, float, float, float]:
-        """(end of foot strike, end of mid-support, toe-off, next strike): support split in thirds."""
+        """(end of foot strike, end of mid-support, toe-off, next strike): support split at the
+        foot-flat and heel-off fractions (the thesis: in thirds)."""
         ts = self.support_time_s
-        return ts / 3.0, 2.0 * ts / 3.0, ts, self.step_time_s
+        return self.foot_flat_fraction * ts, self.heel_off_fraction * ts, ts, self.step_time_s
 
 
 def step_length_m(speed_mps: float, body_height_m: float, level: float = 0.001) -> float:
@@ -55,7 +58,8 @@ def flight_time_s(step_frequency_per_min: float, level2: float = 0.0001) -> floa
 
 def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
                    level2: float = 0.0001, step_length_override_m: float | None = None,
-                   flight_time_override_s: float | None = None) -> RunningTiming:
+                   flight_time_override_s: float | None = None, foot_flat_fraction: float = 1.0 / 3.0,
+                   heel_off_fraction: float = 2.0 / 3.0) -> RunningTiming:
     """Step length from Eq 7.1 (or ``step_length_override_m``, e.g. a measured one: thesis ch. 9's
     slow jog, 0.889 m at 2.35 m/s), step time sl/v, flight time from the step frequency (Eq 7.3;
     or ``flight_time_override_s``, e.g. a measured one — Eq 7.3 gives ≈ 0.10 s at 4-5 m/s, where
@@ -78,7 +82,7 @@ def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
         if not 0.0 < flight_time_override_s < t_step:
             raise FieldError("flight_time_s", flight_time_override_s,
                              f"allowed 0 < flight_time_s < step time {t_step:.4f} s")
-        return RunningTiming(speed_mps, sl, t_step, flight_time_override_s)
+        return RunningTiming(speed_mps, sl, t_step, flight_time_override_s, foot_flat_fraction, heel_off_fraction)
     try:
         t_flight = flight_time_s(60.0 / t_step, level2)
     except FieldError as error:
@@ -87,4 +91,4 @@ def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
     if not 0.0 < t_flight < t_step:
         raise FieldError("speed_mps", speed_mps, f"gives flight time {t_flight:.4f} s outside (0, step time "
                          f"{t_step:.4f} s) by Eq 7.3; running needs a flight phase (or give flight_time_s)")
-    return RunningTiming(speed_mps, sl, t_step, t_flight)
+    return RunningTiming(speed_mps, sl, t_step, t_flight, foot_flat_fraction, heel_off_fraction)

@@ -236,6 +236,7 @@ class GaitContext:
     evaluator: Any                   # GridEvaluator
     schedule: Any                    # gait.schedule.ContactSchedule
     weight_N: float                  # body + loads: the scale of ground-reaction rows
+    actuation: Any = None            # constraints.actuation.Actuation of a measured strength set (else None)
 
     @property
     def spline(self):

@@ -31,6 +31,7 @@ import numpy as np
 
 from drake_runner.constraints.coupling import ArmLegCoupling, coupling_points
 from drake_runner.constraints.selection import Row
+from drake_runner.costs.activation import ActivationEffort
 from drake_runner.costs.effort import TorqueEffort
 from drake_runner.costs.impulse import StrikeImpulse
 from drake_runner.costs.yaw_moment import YawMomentGoal
@@ -47,11 +48,19 @@ from drake_runner.ground import GroundPlane
 from drake_runner.model.human import HumanModel
 
 # The stance: (phase, the stance foot's contact mode, the foot segment carrying the ground
-# reaction, its support region) for foot strike, mid-support and toe-off, which split support in
-# thirds (``RunningTiming.phase_boundaries_s``).
-STANCE = (("foot strike", "flat", "rearfoot", "strike"),
-          ("mid-support", "flat_with_toes", "rearfoot", "mid"),
-          ("toe-off", "ball_hinge", "forefoot", "toe_off"))
+# reaction, its support region) for foot strike, mid-support and toe-off
+# (``RunningTiming.phase_boundaries_s``). "flat" is the thesis's (the foot lands flat, support split
+# in thirds); "heel_toe" rolls from the heel onto the whole foot and off over the ball, a rearfoot
+# strike, with foot-flat and heel-off at the settings' fractions of support.
+STANCES = {
+    "flat": (("foot strike", "flat", "rearfoot", "strike"),
+             ("mid-support", "flat_with_toes", "rearfoot", "mid"),
+             ("toe-off", "ball_hinge", "forefoot", "toe_off")),
+    "heel_toe": (("heel contact", "heel_hinge", "rearfoot", "heel"),
+                 ("foot flat", "flat_with_toes", "rearfoot", "mid"),
+                 ("heel-off", "ball_hinge", "forefoot", "toe_off")),
+}
+EFFORTS = ("torque_squared", "activation")
 
 
 @dataclass(frozen=True)
@@ -71,6 +80,10 @@ class RunningSettings:
     clearance_m: float = number(1e-3, lo=0.0, hi=0.1, unit="m")    # ε of thesis Eq 7.24
     flight_wrench_tolerance_bw: float = number(0.05, lo=0.0, hi=1.0)   # |ground wrench| in flight between knots
     contact_sag_m: float = number(2e-3, lo=0.0, hi=0.02, unit="m")  # contacting points may dip this far between knots
+    effort: str = choice("torque_squared", choices=EFFORTS)        # Σ τ² (Eq 7.17a) or Σ a² (muscle-tendon activation)
+    stance: str = choice("flat", choices=tuple(STANCES))           # the stance foot's contact sequence
+    foot_flat_fraction: float = number(1.0 / 3.0, lo=0.0, hi=1.0, lo_open=True, hi_open=True)   # of support
+    heel_off_fraction: float = number(2.0 / 3.0, lo=0.0, hi=1.0, lo_open=True, hi_open=True)    # of support
     torque_weight: float = number(1.0, lo=0.0)
     impulse_weight: float = number(0.5, lo=0.0)
     impact_fraction: float = number(0.1, lo=0.0, hi=1.0, lo_open=True)   # Δt of Eq 7.16 / support time
@@ -86,7 +99,7 @@ class RunningSettings:
         """The gait timing for a runner of ``stature_m`` (thesis Eqs 7.1-7.3, or the given step
         length and flight time)."""
         return running_timing(self.speed_mps, stature_m, self.level, self.level2, self.step_length_m,
-                              self.flight_time_s)
+                              self.flight_time_s, self.foot_flat_fraction, self.heel_off_fraction)
 
     @property
     def path(self) -> RunningPath:
@@ -94,6 +107,9 @@ class RunningSettings:
 
     def check(self, stature_m: float) -> None:
         """Checks across fields (``FieldError``): a curved line needs the stride, the timing its range."""
+        if not self.foot_flat_fraction < self.heel_off_fraction:
+            raise FieldError("heel_off_fraction", self.heel_off_fraction,
+                             f"must be later than foot_flat_fraction = {self.foot_flat_fraction:g}")
         if math.isfinite(self.path_radius_m) and self.formulation != "stride":
             raise FieldError("path_radius_m", self.path_radius_m, 'a curved path needs formulation = "stride" '
                              "(the step's mirror symmetry holds only on a straight line)")
@@ -110,12 +126,12 @@ def running_spec(model: HumanModel, settings: RunningSettings, ground: GroundPla
     stride = settings.formulation == "stride"
     if stride:
         right, left = (_footprint(model, path, side, s, n, ground) for side, s, n in (("r", 0.0, -D), ("l", sl, D)))
-        phases = step_phases(timing, right, "l") + step_phases(timing, left, "r")
+        phases = step_phases(timing, right, "l", settings.stance) + step_phases(timing, left, "r", settings.stance)
         end = EndStateMap.along_path(model, path, 2 * sl, rise_m=2 * float(ground.height_m(sl, 0.0)))
         grid = Discretization(2 * settings.num_control_points - 2, settings.points_per_interval, (timing.step_time_s,))
     else:
         right = _footprint(model, path, "r", 0.0, -D, ground)
-        phases = step_phases(timing, right, "l")
+        phases = step_phases(timing, right, "l", settings.stance)
         end = EndStateMap.mirror(model, np.array([sl, 0.0, float(ground.height_m(sl, 0.0))]))
         grid = Discretization(settings.num_control_points, settings.points_per_interval)
     mid_support = timing.support_time_s / 2
@@ -137,13 +153,14 @@ def running_spec(model: HumanModel, settings: RunningSettings, ground: GroundPla
         path=path, ground=ground, search_widening=_widening(path, travel))
 
 
-def step_phases(timing: RunningTiming, stance: Footprint, swing_side: str) -> list[Phase]:
-    """One step's phase table: ``STANCE`` on the foot of footprint ``stance``, then flight."""
+def step_phases(timing: RunningTiming, stance: Footprint, swing_side: str, sequence: str = "flat") -> list[Phase]:
+    """One step's phase table: the stance ``STANCES[sequence]`` on the foot of footprint ``stance``,
+    then flight."""
     t1, t2, t_s, T = timing.phase_boundaries_s()
     side = stance.side
     phases = [Phase(name, end - start, (FootState(side, mode, stance), FootState(swing_side)),
                     f"{side}_{segment}", stance.region(region))
-              for (name, mode, segment, region), start, end in zip(STANCE, (0.0, t1, t2), (t1, t2, t_s))]
+              for (name, mode, segment, region), start, end in zip(STANCES[sequence], (0.0, t1, t2), (t1, t2, t_s))]
     return phases + [Phase("flight", T - t_s, (FootState(side), FootState(swing_side)))]
 
 
@@ -164,8 +181,7 @@ def _widening(path: RunningPath, travel_m: float) -> dict[str, float]:
 def _running_goals(settings: RunningSettings, timing: RunningTiming):
     def goals(ctx: GaitContext) -> list:
         model = ctx.model
-        tau_scale = np.r_[np.zeros(6), np.ones(model.num_positions - 6)]
-        out = [TorqueEffort(tau_scale, settings.torque_weight),
+        out = [effort_goal(ctx, settings.effort, settings.torque_weight),
                StrikeImpulse(ctx.schedule.strike_samples, settings.impact_fraction * timing.support_time_s,
                              settings.impulse_weight)]
         if settings.yaw_weight > 0:   # over the support, each toe-off included (M_z → 0 there)
@@ -173,6 +189,20 @@ def _running_goals(settings: RunningSettings, timing: RunningTiming):
                                      settings.yaw_weight))
         return out
     return goals
+
+
+def effort_goal(ctx: GaitContext, effort: str, weight: float, tau_scale: np.ndarray | None = None):
+    """The effort: ``"torque_squared"`` Σ(c·τ)² (c = ``tau_scale``, default 1 on every body joint;
+    thesis Eq 7.17a, walking paper Eq 26) or ``"activation"`` Σ a² of the measured strength set's
+    muscle-tendon generators (``costs.activation``; needs a measured ``[model] strength``)."""
+    if effort == "activation":
+        if ctx.actuation is None:
+            raise FieldError("effort", effort, "needs measured joint strength: [model] strength = "
+                             "\"measured\" or \"dynamometry\" (the thesis's constant limits have no activation)")
+        return ActivationEffort(ctx.actuation, weight)
+    if tau_scale is None:
+        tau_scale = np.r_[np.zeros(6), np.ones(ctx.model.num_positions - 6)]
+    return TorqueEffort(tau_scale, weight)
 
 
 def _arm_leg_coupling(settings: RunningSettings):

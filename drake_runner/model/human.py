@@ -27,13 +27,16 @@ from drake_runner.constants import GRAVITY_M_S2
 from drake_runner.dynamics.virtual_base import add_virtual_base
 from drake_runner.dynamics.whole_body import BASE_JOINT_NAMES
 from drake_runner.errors import InputError
+from drake_runner.model.actuators import JointActuators, tendon_stiffness
 from drake_runner.model.anthropometry import ModelData, load_model_data
+from drake_runner.model.strength import CALIBRATIONS, Subject, measured_strength
 from drake_runner.model.mirror import mirror_map
 from drake_runner.model.scaling import scale_model_data
 from drake_runner.model.sdf_writer import SDF_PATH, generate_sdf, resolve_limits_rad
 
 NUM_BASE = 6
 BASE_JOINTS = BASE_JOINT_NAMES
+STRENGTH_SETS = ("thesis",) + CALIBRATIONS   # "thesis": Table 7.5; the others: drake_runner.model.strength
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,8 @@ class HumanModel:
     mirror_sign: np.ndarray
     contact_points: dict[str, ContactPoint]
     thesis_index: dict[str, int]  # "Q01".."Q49" -> coordinate index (= 5 + n)
+    strength: str = "thesis"      # the strength set: "thesis" (constant limits, Table 7.5) or a measured one
+    actuators: JointActuators | None = None   # torque generators of a measured strength set (None: thesis)
     diagram: object | None = None
     _index: dict[str, int] = field(default_factory=dict, repr=False)
 
@@ -194,12 +199,17 @@ def build_human(
     joint_limit_overrides: dict[str, tuple[float, float]] | None = None,
     with_scene_graph: bool = False,
     data: ModelData | None = None,
+    strength: str = "thesis",
 ) -> HumanModel:
     """Build the finalized 55-DOF human.
 
     limit_set: "running" (thesis Table 7.3), "upper_body" (Table 10.1) or "walking" (paper Table AI).
     stature_m, body_mass_kg: scale the reference subject (1.77 m, 70.49 kg) geometrically.
-    torque_scale: multiplies every torque limit (SDF effort and tau_lower/upper).
+    torque_scale: multiplies every torque limit (SDF effort and tau_lower/upper; a measured set's strength).
+    strength: "thesis" (the constant limits of Table 7.5, tau_lower/upper) or a set of
+        ``STRENGTH_SETS`` measured in people (``models/strength_measured.toml``, scaled to this
+        subject's mass and stature) acting through the tendons of ``models/tendons.toml``: the
+        model's ``actuators``; tau_lower/upper are then their isometric capacity standing.
     joint_limit_overrides: {"Q39" or "r_knee_flexion": (lower, upper)} in rad, after the limit set.
     with_scene_graph: also create a SceneGraph (for Meshcat); call ``model.build_diagram(meshcat)``.
     data: model data to use instead of ``models/`` (e.g. from ``load_model_data(other_dir)``).
@@ -245,6 +255,14 @@ def build_human(
     for q, i in thesis_index.items():
         lo, hi = scaled.torque_limits[q]
         tau_lower[i], tau_upper[i] = lo * torque_scale, hi * torque_scale
+    actuators = None
+    if strength != "thesis":
+        if strength not in CALIBRATIONS:
+            raise InputError(f"strength = {strength!r}: allowed values are {', '.join(map(repr, STRENGTH_SETS))}")
+        model_strength = measured_strength(Subject(float(scaled.total_mass_kg), float(scaled.stature_m)), strength)
+        actuators = JointActuators(model_strength, *tendon_stiffness(model_strength.dof_names), strength)
+        if torque_scale != 1.0:
+            actuators = actuators.scaled(np.full(actuators.num_dofs, torque_scale))
     q_lower = np.array(plant.GetPositionLowerLimits(), dtype=float)
     q_upper = np.array(plant.GetPositionUpperLimits(), dtype=float)
     for q, i in thesis_index.items():
@@ -258,6 +276,11 @@ def build_human(
     }
     context = plant.CreateDefaultContext()
     total_mass = float(plant.CalcTotalMass(context))
+    if actuators is not None:   # the nominal limits: the isometric capacity in the standing posture
+        q0 = plant.GetDefaultPositions()[NUM_BASE:]
+        zero = np.zeros_like(q0)
+        cap = actuators.capacity(q0, zero, zero, zero)
+        tau_lower[NUM_BASE:], tau_upper[NUM_BASE:] = cap.lower, cap.upper
     assert abs(total_mass - scaled.total_mass_kg) < 1e-9 * max(1.0, total_mass)
     return HumanModel(
         plant=plant,
@@ -278,5 +301,7 @@ def build_human(
         mirror_sign=sign,
         contact_points=contact_points,
         thesis_index=thesis_index,
+        strength=strength,
+        actuators=actuators,
         _index=index,
     )

@@ -1,0 +1,171 @@
+"""The joint torques on the grid as the output of muscle-tendon torque generators
+(``model.actuators``): the activation a_k = τ_k / T(θ_k, θ̇_k, τ_k, τ̇_k) of every body DOF at every
+grid sample, and the strength limits |a_k| ≤ 1 (−T₋ ≤ τ ≤ T₊: the measured, angle- and
+velocity-dependent torque limits).
+
+The torque rate τ̇ (the tendon's stretch rate) is the finite difference of the torques on the grid:
+central, τ̇_k = (τ_{k+1} − τ_{k−1}) / (t_{k+1} − t_{k−1}), and one-sided at the ends of the grid and
+beside a strike (where the ground reaction, hence the torque, steps). So sample k's activation
+depends on its own state (q, q̇: the control points x_k) and on the torques of at most three
+samples (its ``stencil``). The IPOPT transcription gives the torques variables and evaluates the
+activations from them (no dynamics: cheap rows and costs); the plain form and the reports take
+the torques from the dynamics at x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_runner.constraints.base import Violation, excess_over_bounds
+from drake_runner.dynamics.grid_evaluator import GridEvaluator
+
+STRENGTH_GROUP = "joint strength (measured torque limits)"
+NUM_BASE = 6
+BOX_FACTOR = 1.5           # the torque variables' box: ± this × a DOF's largest isometric capacity
+BOX_ANGLES = 41            # angles at which that capacity is sampled over the DOF's range
+
+
+def rate_stencils(times_s: np.ndarray, breaks: set[int]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each sample k: (samples j, weights c) with τ̇_k ≈ Σ c·τ_j (1/s). A break b (a strike)
+    separates b − 1 and b: neither difference crosses it."""
+    n = len(times_s)
+    out = []
+    for k in range(n):
+        lo = k - 1 if k > 0 and k not in breaks else k
+        hi = k + 1 if k + 1 < n and (k + 1) not in breaks else k
+        if lo == hi:          # an isolated sample (between two breaks): no rate
+            out.append((np.array([k]), np.array([0.0])))
+            continue
+        dt = times_s[hi] - times_s[lo]
+        out.append((np.array([lo, hi]), np.array([-1.0, 1.0]) / dt))
+    return out
+
+
+def torque_box(actuators, q_lower: np.ndarray, q_upper: np.ndarray) -> np.ndarray:
+    """A bound for each body DOF's torque that its strength limits lie inside with room to spare:
+    ± ``BOX_FACTOR`` × its largest isometric capacity over [q_lower, q_upper] (N·m). It keeps an
+    iterate's torques, hence its tendon stretch, where the strength surfaces are defined."""
+    angles = np.linspace(q_lower, q_upper, BOX_ANGLES)
+    zero = np.zeros_like(angles)
+    cap = actuators.capacity(angles, zero, zero, zero)
+    return BOX_FACTOR * np.maximum(cap.upper, -cap.lower).max(axis=0)
+
+
+@dataclass
+class Actuation:
+    """The body's torque generators on one problem's grid (see the module docstring)."""
+
+    actuators: object                    # model.actuators.JointActuators
+    evaluator: GridEvaluator
+    stencils: list[tuple[np.ndarray, np.ndarray]]
+    torque_box_Nm: np.ndarray            # per body DOF: its torque variable's bound (``torque_box``)
+
+    def __post_init__(self):
+        ev = self.evaluator
+        nb = self.actuators.num_dofs
+        self.tau_channels = ev.dynamics.layout.slices["tau"].start + NUM_BASE + np.arange(nb)
+        active = {int(i): a for a, i in enumerate(ev.active)}
+        self.active_of_dof = np.array([active.get(NUM_BASE + j, -1) for j in range(nb)])
+        self.q_fixed = ev.q_fixed[NUM_BASE:]
+
+    @staticmethod
+    def on(actuators, evaluator: GridEvaluator, strike_samples, q_lower: np.ndarray, q_upper: np.ndarray) -> "Actuation":
+        """The generators on the evaluator's grid; ``q_lower``, ``q_upper``: the body DOFs' angle
+        limits (rad), which size the torque box."""
+        return Actuation(actuators, evaluator, rate_stencils(evaluator.grid.times_s, set(map(int, strike_samples))),
+                         torque_box(actuators, q_lower, q_upper))
+
+    @property
+    def num_samples(self) -> int:
+        return self.evaluator.grid.num_samples
+
+    def window(self, k: int) -> np.ndarray:
+        """The samples whose torques sample k's activation reads: k and its stencil, sorted."""
+        return np.unique(np.r_[k, self.stencils[k][0]])
+
+    def state(self, k: int, x_k: np.ndarray):
+        """Body-DOF angles and velocities at sample k (49 each, rad, rad/s) and, per DOF, the row of
+        ∂/∂x_k of each (frozen DOFs: constant, zero rows)."""
+        ev = self.evaluator
+        cols = ev._sample_cols[k]
+        nc = len(cols)
+        P = np.asarray(x_k, float).reshape(ev.num_active, nc)
+        b0, b1 = ev.basis.value[k, cols], ev.basis.d1[k, cols]
+        q, qd = self.q_fixed.copy(), np.zeros_like(self.q_fixed)
+        moving = self.active_of_dof >= 0
+        q[moving] = P[self.active_of_dof[moving]] @ b0
+        qd[moving] = P[self.active_of_dof[moving]] @ b1
+        return q, qd, b0, b1
+
+    def activation(self, k: int, x_k: np.ndarray, tau_window: np.ndarray, jac: bool):
+        """a_k (49) from x_k and the torques (N·m) of ``window(k)`` (rows in its order); with
+        ``jac`` also ∂a/∂x_k (49 × len(x_k)) and ∂a/∂τ_window (49 × 49·len(window))."""
+        window = self.window(k)
+        where = {int(j): i for i, j in enumerate(window)}
+        tau = tau_window[where[k]]
+        samples, weights = self.stencils[k]
+        taud = sum(c * tau_window[where[int(j)]] for j, c in zip(samples, weights))
+        q, qd, b0, b1 = self.state(k, x_k)
+        cap = self.actuators.capacity(q, qd, tau, taud)
+        T = cap.blended
+        a = tau / T
+        if not jac:
+            return a, None, None
+        dT_dq, dT_dqd, dT_dtau, dT_dtaud = cap.blended_partials
+        da_dT = -a / T
+        nb, nc = len(a), len(b0)
+        da_dx = np.zeros((nb, len(x_k)))
+        moving = np.flatnonzero(self.active_of_dof >= 0)
+        for j in moving:
+            cols = slice(self.active_of_dof[j] * nc, (self.active_of_dof[j] + 1) * nc)
+            da_dx[j, cols] = da_dT[j] * (dT_dq[j] * b0 + dT_dqd[j] * b1)
+        da_dtau = np.zeros((nb, nb * len(window)))
+        eye = np.arange(nb)
+        da_dtau[eye, where[k] * nb + eye] += 1.0 / T + da_dT * dT_dtau
+        for j, c in zip(samples, weights):
+            da_dtau[eye, where[int(j)] * nb + eye] += da_dT * dT_dtaud * c
+        return a, da_dx, da_dtau
+
+    def torques(self, x: np.ndarray) -> np.ndarray:
+        """The body-DOF torques (N·m) at every sample, from the dynamics at x."""
+        ev = self.evaluator
+        return np.array([ev.sample(k, np.asarray(x, float)[ev.sample_variables(k)], False)[0][self.tau_channels]
+                         for k in range(self.num_samples)])
+
+    def activations(self, x: np.ndarray) -> np.ndarray:
+        """a (num_samples × 49) at x, the torques from the dynamics."""
+        ev, tau = self.evaluator, self.torques(x)
+        return np.array([self.activation(k, np.asarray(x, float)[ev.sample_variables(k)], tau[self.window(k)], False)[0]
+                         for k in range(self.num_samples)])
+
+
+class StrengthLimits:
+    """−1 ≤ a_k ≤ 1 for every body DOF at every sample: the measured torque limits (a trajectory
+    constraint: sample k reads the torques of its stencil). Not ``enforced``: only the torque box
+    holds (the cold start's relaxed stage)."""
+
+    group = STRENGTH_GROUP
+
+    def __init__(self, actuation: Actuation, enforced: bool = True):
+        self.actuation = actuation
+        self.enforced = enforced
+
+    def labels(self) -> list[str]:
+        return [f"{name} torque" for name in self.actuation.actuators.dof_names]
+
+    def worst_violation(self, evaluator: GridEvaluator, x: np.ndarray) -> Violation | None:
+        a = self.actuation.activations(x)
+        excess = excess_over_bounds(a, -1.0, 1.0)
+        k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        return Violation(self.group, float(excess[k, j]), float(evaluator.grid.times_s[k]), self.labels()[j])
+
+    def active_rows(self, evaluator: GridEvaluator, x: np.ndarray, tol: float) -> int:
+        return int(np.sum(np.abs(np.abs(self.actuation.activations(x)) - 1.0) <= tol))
+
+    def required_scale(self, evaluator: GridEvaluator, x: np.ndarray) -> tuple[float, str, float]:
+        """The largest |a| (the strength factor the motion needs), its DOF and time."""
+        a = np.abs(self.actuation.activations(x))
+        k, j = np.unravel_index(int(np.argmax(a)), a.shape)
+        return float(a[k, j]), self.labels()[j], float(evaluator.grid.times_s[k])

@@ -1,0 +1,51 @@
+"""The effort of muscle-tendon torque generators: f = weight · Σ_k w_k Σ_j a_kj², the squared
+activations (``constraints.actuation``) integrated by the trapezoidal rule — the torque-level
+counterpart of the summed squared muscle activations that predicted the most realistic running in
+Miller, Umberger, Hamill & Caldwell 2012 (Proc R Soc B 279:1498), and of the walking paper's
+torques normalised by their limits (Eq 26) with limits that depend on angle, velocity and tendon
+stretch. Dimensionless·s."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_runner.constraints.actuation import Actuation
+from drake_runner.dynamics.grid_evaluator import GridEvaluator
+
+
+class ActivationEffort:
+    """f = weight · Σ_k w_k |a_k|² over the grid (w_k: trapezoid weights, s)."""
+
+    name = "activation_squared"
+
+    def __init__(self, actuation: Actuation, weight: float = 1.0):
+        self.actuation = actuation
+        self.weight = weight
+
+    def terms(self, evaluator: GridEvaluator) -> list[tuple[int, float]]:
+        """(sample k, weight·w_k) of every term."""
+        return [(k, self.weight * w) for k, w in enumerate(evaluator.grid.weights_s) if w > 0.0]
+
+    def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
+        """f at x with the torques from the dynamics, and ∂f/∂x (the plain form and reports)."""
+        act = self.actuation
+        x = np.asarray(x, dtype=float)
+        taus, dtaus = [], []
+        for k in range(act.num_samples):
+            idx = evaluator.sample_variables(k)
+            y, dy = evaluator.sample(k, x[idx], with_gradient)
+            taus.append(y[act.tau_channels])
+            dtaus.append(None if dy is None else dy[act.tau_channels])
+        tau = np.array(taus)
+        f, g = 0.0, (np.zeros(len(x)) if with_gradient else None)
+        for k, w in self.terms(evaluator):
+            window = act.window(k)
+            idx = evaluator.sample_variables(k)
+            a, da_dx, da_dtau = act.activation(k, x[idx], tau[window], with_gradient)
+            f += w * float(a @ a)
+            if with_gradient:
+                g[idx] += 2.0 * w * (a @ da_dx)
+                nb = len(a)
+                for i, j in enumerate(window):
+                    g[evaluator.sample_variables(int(j))] += 2.0 * w * (a @ da_dtau[:, i * nb:(i + 1) * nb]) @ dtaus[j]
+        return f, g

@@ -1,0 +1,156 @@
+"""The body's joint actuators as muscle-tendon torque generators: how much torque each body DOF can
+produce, given its angle, its velocity and the torque it is producing.
+
+A generator is a strength surface (``drake_runner.model.strength``: the maximal voluntary torque of
+the contractile part, τ_max(θ, ω) for each torque sign) in series with an elastic tendon of
+rotational stiffness k (N·m/rad, ``models/tendons.toml``; none: rigid). The tendon stretches by τ/k,
+so the contractile part works at the fibre angle and velocity
+
+    θ_f = θ + τ/k,    ω_f = θ̇ + τ̇/k,
+
+(θ our coordinate; τ > 0 pulls it positive, so a plantar-flexor torque stretches the Achilles
+tendon and the fibres sit at a more plantar-flexed angle). While a joint dorsiflexes under a rising
+plantar-flexor torque the fibres barely move: the tendon takes the stretch, the fibres keep their
+isometric strength — the elastic mechanism of running. The capacity of each sign is
+
+    T₊ = τ_max,₊(θ + τ/k₊, θ̇ + τ̇/k₊),   T₋ = τ_max,₋(θ + τ/k₋, θ̇ + τ̇/k₋)   (both > 0),
+
+the torque limits are −T₋ ≤ τ ≤ T₊ and the activation is a = τ/T(τ) with the capacity of the
+torque's own sign, blended smoothly across τ = 0: T = ½(T₊ + T₋) + ½(T₊ − T₋)·tanh(τ/ε). Every
+quantity comes with its exact partial derivatives (each DOF depends on its own θ, θ̇, τ, τ̇ only).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drake_runner.errors import InputError
+from drake_runner.model.anthropometry import MODELS_DIR
+from drake_runner.model.strength import StrengthModel, load_strength
+
+SIGN_BLEND_NM = 2.0        # ε of the capacity's blend across τ = 0, N·m
+# The least capacity at any fibre velocity, as a fraction of the isometric one at the fibre angle:
+# the surfaces are measured up to ≈ 5 rad/s and extrapolate to zero torque near 20 rad/s; far-off
+# solver iterates (a tendon stretching at an absurd rate) would otherwise sit on a cliff of zero
+# capacity. Motions of interest stay in the measured range, where this changes nothing.
+MIN_VELOCITY_FRACTION = 0.1
+FLOOR_SMOOTHING = 0.01     # of the isometric capacity: the width of the smooth maximum
+TENDON_FILE = "tendons.toml"
+
+
+@dataclass(frozen=True)
+class Capacity:
+    """The capacity of every DOF at (θ, θ̇, τ, τ̇) (arrays shaped like θ, last axis = DOF): ``lower``
+    (−T₋) and ``upper`` (T₊), N·m, and the blended T of the activation, each with ∂/∂θ, ∂/∂θ̇,
+    ∂/∂τ, ∂/∂τ̇ (N·m/rad, N·m·s/rad, 1, s)."""
+
+    upper: np.ndarray
+    upper_partials: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    lower: np.ndarray
+    lower_partials: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    blended: np.ndarray
+    blended_partials: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+class JointActuators:
+    """Torque generators for the body DOFs ``dof_names`` (see the module docstring): a strength model
+    and the tendon stiffness of each DOF and torque sign (``np.inf``: rigid)."""
+
+    def __init__(self, strength: StrengthModel, stiffness_positive: np.ndarray, stiffness_negative: np.ndarray,
+                 name: str):
+        self.strength = strength
+        self.dof_names = strength.dof_names
+        self.name = name
+        self.inv_k_pos = 1.0 / np.asarray(stiffness_positive, float)
+        self.inv_k_neg = 1.0 / np.asarray(stiffness_negative, float)
+
+    @property
+    def num_dofs(self) -> int:
+        return len(self.dof_names)
+
+    def _side(self, q, qd, tau, taud, inv_k, positive: bool):
+        """One sign's capacity and its partials wrt (θ, θ̇, τ, τ̇): the strength at the fibre angle
+        and velocity, kept above ``MIN_VELOCITY_FRACTION`` of the isometric strength at that angle
+        by a smooth maximum."""
+        theta, omega = q + tau * inv_k, qd + taud * inv_k
+
+        def sign_of(b):
+            return ((b.positive_Nm, b.dpositive_dq, b.dpositive_dqdot) if positive
+                    else (b.negative_Nm, b.dnegative_dq, b.dnegative_dqdot))
+
+        T, dT_dth, dT_dom = sign_of(self.strength.evaluate(theta, omega))
+        iso, diso_dth, _ = sign_of(self.strength.evaluate(theta, np.zeros_like(omega)))
+        floor, dfloor_dth = MIN_VELOCITY_FRACTION * iso, MIN_VELOCITY_FRACTION * diso_dth
+        width = FLOOR_SMOOTHING * iso
+        root = np.sqrt((T - floor) ** 2 + width ** 2)
+        C = 0.5 * (T + floor + root)
+        dC_dT = 0.5 * (1.0 + (T - floor) / root)
+        dC_dfloor = 0.5 * (1.0 - (T - floor) / root)
+        dC_dwidth = 0.5 * width / root
+        dC_dth = dC_dT * dT_dth + dC_dfloor * dfloor_dth + dC_dwidth * FLOOR_SMOOTHING * diso_dth
+        dC_dom = dC_dT * dT_dom
+        return C, (dC_dth, dC_dom, dC_dth * inv_k, dC_dom * inv_k)
+
+    def capacity(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, taud: np.ndarray) -> Capacity:
+        """The capacity at fibre angle and velocity (module docstring), rad, rad/s, N·m, N·m/s."""
+        Tp, dp = self._side(q, qd, tau, taud, self.inv_k_pos, True)
+        Tn, dn = self._side(q, qd, tau, taud, self.inv_k_neg, False)
+        s = np.tanh(tau / SIGN_BLEND_NM)
+        mean = [0.5 * (a + b) for a, b in zip(dp, dn)]
+        half = [0.5 * (a - b) for a, b in zip(dp, dn)]
+        blended = 0.5 * (Tp + Tn) + 0.5 * (Tp - Tn) * s
+        partials = [m + h * s for m, h in zip(mean, half)]
+        partials[2] = partials[2] + 0.5 * (Tp - Tn) * (1.0 - s ** 2) / SIGN_BLEND_NM
+        return Capacity(Tp, dp, -Tn, tuple(-d for d in dn), blended, tuple(partials))
+
+    def activation(self, q, qd, tau, taud) -> np.ndarray:
+        """a = τ/T (dimensionless; |a| ≤ 1 within the torque limits)."""
+        return tau / self.capacity(q, qd, tau, taud).blended
+
+    def scaled(self, factors: np.ndarray) -> "JointActuators":
+        """These generators with every DOF's strength × ``factors`` (the per-joint strength study)."""
+        return JointActuators(_ScaledStrength(self.strength, np.asarray(factors, float)), 1.0 / self.inv_k_pos,
+                              1.0 / self.inv_k_neg, self.name)
+
+
+class _ScaledStrength:
+    """A strength model × a factor per DOF."""
+
+    def __init__(self, strength, factors: np.ndarray):
+        self.base, self.factors, self.dof_names = strength, factors, strength.dof_names
+
+    def evaluate(self, q, qdot):
+        b = self.base.evaluate(q, qdot)
+        f = self.factors
+        return type(b)(b.positive_Nm * f, b.negative_Nm * f, b.dpositive_dq * f, b.dpositive_dqdot * f,
+                       b.dnegative_dq * f, b.dnegative_dqdot * f)
+
+
+def tendon_stiffness(dof_names: tuple[str, ...], path: str | Path | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(k₊, k₋) per DOF, N·m/rad, from ``models/tendons.toml``: each ``[[tendon]]`` names the
+    exertion of ``models/strength_measured.toml`` whose muscles it serves (its DOFs and torque
+    sign) and its rotational stiffness; DOFs without a tendon are rigid (inf)."""
+    path = Path(path) if path is not None else MODELS_DIR / TENDON_FILE
+    try:
+        table = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as error:
+        raise InputError(f"{path}: cannot read the tendon data ({error})") from None
+    rows = {r["exertion"]: r for r in load_strength().surfaces + load_strength().isometric}
+    k = {"positive": np.full(len(dof_names), np.inf), "negative": np.full(len(dof_names), np.inf)}
+    for i, tendon in enumerate(table.get("tendon", [])):
+        exertion, stiffness = tendon.get("exertion"), tendon.get("stiffness_Nm_per_rad")
+        if exertion not in rows:
+            raise InputError(f"{path}: tendon {i}: exertion = {exertion!r} is not one of "
+                             f"models/strength_measured.toml's exertions")
+        if not (isinstance(stiffness, (int, float)) and stiffness > 0):
+            raise InputError(f"{path}: tendon {i} ({exertion}): stiffness_Nm_per_rad = {stiffness!r}; must be > 0")
+        row = rows[exertion]
+        signs = ("positive", "negative") if row["bounds"] == "both" else (row["bounds"],)
+        for name in row["dofs"]:
+            for sign in signs:
+                k[sign][dof_names.index(name)] = float(stiffness)
+    return k["positive"], k["negative"]

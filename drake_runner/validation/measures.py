@@ -1,0 +1,171 @@
+"""Gait measures of a predicted stride, defined as gait laboratories define them, so that a
+prediction can be set beside published human data (``drake_runner.validation.reference``).
+
+Conventions (those of the reference files' headers): the right leg over the stride from its foot
+strike (t = 0) to its next strike (2T); its stance from 0 to toe-off (``support_time_s``); ground
+reaction forces on the body from the right foot, in body weights (the runner's own weight, loads
+excluded); x forward, y left, z up. Joint moments are internal net moments per kg of body mass
+(N·m/kg): our joint torque on a coordinate is positive when it drives the coordinate positive, so
+knee and hip *extension* moments are −τ and the ankle's plantar-flexion moment is +τ (our ankle
+angle is positive in plantar flexion). Angles in degrees, knee flexion positive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from drake_runner.constants import GRAVITY_M_S2
+
+
+@dataclass(frozen=True)
+class StrideView:
+    """What the measures read from a solution: the stride's arrays and its phase times."""
+
+    t_s: np.ndarray               # (N,), s, the stride from right foot strike
+    grf_right_bw: np.ndarray      # (N, 3), the right foot's ground reaction / body weight
+    q_deg: dict                   # coordinate name → (N,) degrees (angles) or metres (base_x/y/z)
+    moment_Nm_kg: dict            # joint name → (N,) internal moment / body mass
+    com_z_m: np.ndarray           # (N,)
+    trunk_lean_deg: np.ndarray    # (N,)
+    motion: str
+    speed_mps: float
+    step_time_s: float
+    step_length_m: float
+    support_time_s: float         # one foot's stance time
+
+    @property
+    def stance(self) -> np.ndarray:
+        return self.t_s <= self.support_time_s + 1e-9
+
+    @property
+    def swing(self) -> np.ndarray:
+        return ~self.stance
+
+    def stance_fraction(self) -> np.ndarray:
+        """Time in the right stance as a fraction of it (0 … 1; > 1 in swing)."""
+        return self.t_s / self.support_time_s
+
+
+def stride_view(solution, model=None) -> StrideView:
+    """The ``StrideView`` of a ``GaitSolution`` (its model is built from its case when not given)."""
+    model = model if model is not None else solution._model()
+    s = solution.summary
+    mass = float(s["total_mass_kg"])
+    weight = mass * GRAVITY_M_S2
+    names = solution.position_names
+    q_deg = {n: (solution.q[:, i] if n in ("base_x", "base_y", "base_z") else np.degrees(solution.q[:, i]))
+             for i, n in enumerate(names)}
+    moments = {n: solution.tau[:, i] / mass for i, n in enumerate(solution.tau_joint_names)}
+    context = model.plant.CreateDefaultContext()
+    lean = []
+    for q in solution.q:
+        model.plant.SetPositions(context, q)
+        lean.append(model.trunk_lean_rad(context))
+    return StrideView(t_s=np.asarray(solution.t_s), grf_right_bw=np.asarray(solution.grf_feet_N)[:, :3] / weight,
+                      q_deg=q_deg, moment_Nm_kg=moments, com_z_m=np.asarray(solution.com_m)[:, 2],
+                      trunk_lean_deg=np.degrees(lean), motion=s["motion"], speed_mps=float(s["speed_mps"]),
+                      step_time_s=float(s["step_time_s"]), step_length_m=float(s["step_length_m"]),
+                      support_time_s=float(s["support_time_s"]))
+
+
+def _at_fraction(v: StrideView, values: np.ndarray, fraction: float) -> float:
+    st = v.stance
+    return float(np.interp(fraction, v.stance_fraction()[st], values[st]))
+
+
+def _walking_peaks(v: StrideView) -> tuple[float, float, float]:
+    """(first peak, mid-stance trough, second peak) of the right foot's vertical GRF in walking:
+    the maxima of the first and second halves of stance and the minimum between them."""
+    fz, f = v.grf_right_bw[:, 2], v.stance_fraction()
+    first, second = v.stance & (f <= 0.5), v.stance & (f > 0.5)
+    i1 = np.flatnonzero(first)[np.argmax(fz[first])]
+    i2 = np.flatnonzero(second)[np.argmax(fz[second])]
+    return float(fz[i1]), float(np.min(fz[i1:i2 + 1])), float(fz[i2])
+
+
+def _impact_peak(v: StrideView) -> float:
+    """The running impact peak: the first local maximum of the vertical GRF in the first 25 % of
+    stance that is followed by a dip; NaN when the force rises without one (no impact peak)."""
+    fz, f = v.grf_right_bw[:, 2], v.stance_fraction()
+    idx = np.flatnonzero(v.stance & (f <= 0.25))
+    for a, b, c in zip(idx[:-2], idx[1:-1], idx[2:]):
+        if fz[b] > fz[a] and fz[b] >= fz[c]:
+            if np.min(fz[b:np.flatnonzero(v.stance)[-1]]) < fz[b] and np.max(fz[c:]) > fz[b]:
+                return float(fz[b])
+    return float("nan")
+
+
+def _stance_knee_peak(v: StrideView) -> float:
+    early = v.stance & (v.stance_fraction() <= 0.5) if v.motion == "walking" else v.stance
+    return float(np.max(v.q_deg["r_knee_flexion"][early]))
+
+
+def _excursion(values: np.ndarray, t_s: np.ndarray, step_time_s: float) -> float:
+    step = t_s <= step_time_s + 1e-9
+    return float(np.ptp(values[step]))
+
+
+Measure = Callable[[StrideView], float]
+
+MEASURES: dict[str, tuple[str, str, Measure]] = {
+    # id: (unit, definition, function)
+    "peak_vertical_grf_bw": ("BW", "largest vertical GRF of one foot's stance",
+                             lambda v: float(np.max(v.grf_right_bw[v.stance, 2]))),
+    "walking_first_peak_vertical_grf_bw": ("BW", "walking: largest vertical GRF in the first half of stance",
+                                           lambda v: _walking_peaks(v)[0]),
+    "walking_second_peak_vertical_grf_bw": ("BW", "walking: largest vertical GRF in the second half of stance",
+                                            lambda v: _walking_peaks(v)[2]),
+    "midstance_vertical_grf_bw": ("BW", "vertical GRF at 50 % of stance (walking: the trough between the peaks)",
+                                  lambda v: (_walking_peaks(v)[1] if v.motion == "walking"
+                                             else _at_fraction(v, v.grf_right_bw[:, 2], 0.5))),
+    "impact_peak_vertical_grf_bw": ("BW", "running: first local maximum of vertical GRF in the first 25 % of stance",
+                                    _impact_peak),
+    "peak_braking_grf_bw": ("BW", "largest backward (braking) horizontal GRF in stance",
+                            lambda v: float(np.max(-v.grf_right_bw[v.stance, 0]))),
+    "peak_propulsive_grf_bw": ("BW", "largest forward (propulsive) horizontal GRF in stance",
+                               lambda v: float(np.max(v.grf_right_bw[v.stance, 0]))),
+    "peak_mediolateral_grf_bw": ("BW", "largest |mediolateral GRF| in stance",
+                                 lambda v: float(np.max(np.abs(v.grf_right_bw[v.stance, 1])))),
+    "contact_time_s": ("s", "one foot's stance time", lambda v: v.support_time_s),
+    "flight_time_s": ("s", "running: time with neither foot on the ground per step",
+                      lambda v: max(v.step_time_s - v.support_time_s, 0.0)),
+    "step_time_s": ("s", "foot strike to the other foot's strike", lambda v: v.step_time_s),
+    "cadence_steps_per_min": ("steps/min", "steps per minute", lambda v: 60.0 / v.step_time_s),
+    "step_length_m": ("m", "distance between consecutive foot strikes", lambda v: v.step_length_m),
+    "duty_factor": ("", "stance time / stride time", lambda v: v.support_time_s / (2 * v.step_time_s)),
+    "stance_knee_flexion_peak_deg": ("deg", "largest knee flexion in stance (walking: in the first half of "
+                                     "stance, the loading response)", _stance_knee_peak),
+    "swing_knee_flexion_peak_deg": ("deg", "largest knee flexion in swing",
+                                    lambda v: float(np.max(v.q_deg["r_knee_flexion"][v.swing]))),
+    "knee_flexion_at_contact_deg": ("deg", "knee flexion at foot strike",
+                                    lambda v: float(v.q_deg["r_knee_flexion"][0])),
+    "hip_flexion_peak_deg": ("deg", "largest hip flexion over the stride",
+                             lambda v: float(np.max(v.q_deg["r_hip_flexion"]))),
+    "hip_extension_peak_deg": ("deg", "largest hip extension over the stride",
+                               lambda v: float(np.max(-v.q_deg["r_hip_flexion"]))),
+    "ankle_dorsiflexion_peak_stance_deg": ("deg", "largest ankle dorsiflexion in stance",
+                                           lambda v: float(np.max(-v.q_deg["r_ankle_flexion"][v.stance]))),
+    "peak_hip_extension_moment_Nm_kg": ("N·m/kg", "largest internal hip extension moment over the stride",
+                                        lambda v: float(np.max(-v.moment_Nm_kg["r_hip_flexion"]))),
+    "peak_hip_flexion_moment_Nm_kg": ("N·m/kg", "largest internal hip flexion moment over the stride",
+                                      lambda v: float(np.max(v.moment_Nm_kg["r_hip_flexion"]))),
+    "peak_knee_extension_moment_Nm_kg": ("N·m/kg", "largest internal knee extension moment in stance",
+                                         lambda v: float(np.max(-v.moment_Nm_kg["r_knee_flexion"][v.stance]))),
+    "peak_ankle_plantarflexion_moment_Nm_kg": ("N·m/kg", "largest internal ankle plantar-flexion moment",
+                                               lambda v: float(np.max(v.moment_Nm_kg["r_ankle_flexion"]))),
+    "trunk_lean_deg": ("deg", "forward lean of the thorax from vertical, mean over the stride",
+                       lambda v: float(np.mean(v.trunk_lean_deg))),
+    "com_vertical_excursion_m": ("m", "peak-to-peak height of the centre of mass within a step",
+                                 lambda v: _excursion(v.com_z_m, v.t_s, v.step_time_s)),
+}
+
+
+def measure_all(view: StrideView) -> dict[str, float]:
+    """Every measure of ``MEASURES`` that applies to the view's motion (walking's peaks only for
+    walking, the impact peak and flight only for running)."""
+    skip = ({"walking_first_peak_vertical_grf_bw", "walking_second_peak_vertical_grf_bw"} if view.motion == "running"
+            else {"impact_peak_vertical_grf_bw", "flight_time_s"})
+    return {k: fn(view) for k, (_, _, fn) in MEASURES.items() if k not in skip}

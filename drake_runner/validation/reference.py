@@ -1,0 +1,117 @@
+"""Published human gait measures (``models/validation/*.toml``) and how a prediction is set beside
+them: the studies near the predicted speed are pooled into one reference mean and SD.
+
+Pooling ("the body of evidence, not one paper"): first each source (one citation) gives its value
+at the predicted speed — interpolated linearly (mean and SD) between its two entries that bracket
+the speed, else its nearest entry if that lies within ``SPEED_WINDOW_MPS[gait]`` of the speed, else
+nothing; then the sources are combined as one population: the n-weighted mean of their means and
+the SD of all subjects together, sqrt(Σ nᵢ(sdᵢ² + (mᵢ − m̄)²) / Σ nᵢ), so the spread between
+studies (protocols, populations) widens the band as it should. An entry without n counts as
+``DEFAULT_N`` subjects.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drake_runner.errors import InputError
+
+REFERENCE_DIR = Path(__file__).resolve().parents[2] / "models" / "validation"
+SPEED_WINDOW_MPS = {"running": 0.5, "walking": 0.25}
+DEFAULT_N = 10
+
+
+@dataclass(frozen=True)
+class Study:
+    """One published value: mean and between-subject SD of ``id`` at ``speed_mps``."""
+
+    id: str
+    speed_mps: float
+    mean: float
+    sd: float
+    n: int
+    citation: str
+    population: str = ""
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The pooled published value of one measure near one speed."""
+
+    id: str
+    mean: float
+    sd: float
+    n: int
+    studies: tuple[Study, ...]
+
+    def z_score(self, value: float) -> float:
+        return (value - self.mean) / self.sd if self.sd > 0 else math.inf * np.sign(value - self.mean)
+
+
+def load_studies(gait: str, directory: Path = REFERENCE_DIR) -> list[Study]:
+    """Every ``[[measure]]`` entry of ``directory/<gait>.toml``."""
+    path = Path(directory) / f"{gait}.toml"
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no published reference data for {gait}") from None
+    studies = []
+    for i, entry in enumerate(data.get("measure", [])):
+        try:
+            studies.append(Study(id=entry["id"], speed_mps=float(entry["speed_mps"]), mean=float(entry["mean"]),
+                                 sd=float(entry["sd"]), n=int(entry.get("n", DEFAULT_N)),
+                                 citation=entry["citation"], population=entry.get("population", ""),
+                                 note=entry.get("note", "")))
+        except (KeyError, TypeError, ValueError) as error:
+            raise InputError(f"{path}: measure entry {i}: {error!r} (needs id, speed_mps, mean, sd, citation)") from None
+    return studies
+
+
+def pooled(studies: list[Study]) -> tuple[float, float, int]:
+    """(mean, SD, n) of the studies taken as one population."""
+    n = np.array([s.n for s in studies], float)
+    m = np.array([s.mean for s in studies])
+    sd = np.array([s.sd for s in studies])
+    mean = float(n @ m / n.sum())
+    return mean, float(np.sqrt(n @ (sd ** 2 + (m - mean) ** 2) / n.sum())), int(n.sum())
+
+
+def at_speed(entries: list[Study], speed_mps: float, window_mps: float) -> Study | None:
+    """One source's value of one measure at ``speed_mps`` (see the module docstring)."""
+    entries = sorted(entries, key=lambda s: s.speed_mps)
+    below = [s for s in entries if s.speed_mps <= speed_mps + 1e-9]
+    above = [s for s in entries if s.speed_mps >= speed_mps - 1e-9]
+    if below and above:
+        a, b = below[-1], above[0]
+        w = 0.0 if b.speed_mps == a.speed_mps else (speed_mps - a.speed_mps) / (b.speed_mps - a.speed_mps)
+        if w == 0.0:
+            return a
+        return Study(a.id, speed_mps, (1 - w) * a.mean + w * b.mean, (1 - w) * a.sd + w * b.sd, min(a.n, b.n),
+                     a.citation, a.population,
+                     f"interpolated between {a.speed_mps:g} and {b.speed_mps:g} m/s")
+    nearest = min(entries, key=lambda s: abs(s.speed_mps - speed_mps))
+    return nearest if abs(nearest.speed_mps - speed_mps) <= window_mps + 1e-9 else None
+
+
+def references_at(gait: str, speed_mps: float, studies: list[Study] | None = None) -> dict[str, Reference]:
+    """The pooled reference of every measure that some source gives at (or near) ``speed_mps``."""
+    studies = load_studies(gait) if studies is None else studies
+    by_source: dict[tuple[str, str], list[Study]] = {}
+    for s in studies:
+        by_source.setdefault((s.id, s.citation), []).append(s)
+    near: dict[str, list[Study]] = {}
+    for (key, _), entries in by_source.items():
+        value = at_speed(entries, speed_mps, SPEED_WINDOW_MPS[gait])
+        if value is not None:
+            near.setdefault(key, []).append(value)
+    out = {}
+    for key, group in near.items():
+        mean, sd, n = pooled(group)
+        out[key] = Reference(key, mean, sd, n, tuple(group))
+    return out

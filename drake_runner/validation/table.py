@@ -1,0 +1,89 @@
+"""A prediction beside published human gait: one row per measure (predicted value, the pooled
+published mean ± SD near the predicted speed, z-score, inside ±2 SD?), written as Markdown and CSV."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from drake_runner.validation.measures import MEASURES, StrideView, measure_all
+from drake_runner.validation.reference import Reference, references_at
+
+INSIDE_SD = 2.0
+
+
+@dataclass(frozen=True)
+class ValidationRow:
+    measure: str
+    unit: str
+    predicted: float
+    reference: Reference | None
+
+    @property
+    def z(self) -> float:
+        if self.reference is None or not math.isfinite(self.predicted):
+            return math.nan
+        return self.reference.z_score(self.predicted)
+
+    @property
+    def inside(self) -> bool | None:
+        """Within ±``INSIDE_SD`` SD of the published mean (None: nothing to compare)."""
+        return None if math.isnan(self.z) else abs(self.z) <= INSIDE_SD
+
+
+@dataclass(frozen=True)
+class ValidationTable:
+    gait: str
+    speed_mps: float
+    rows: tuple[ValidationRow, ...]
+
+    @property
+    def compared(self) -> list[ValidationRow]:
+        return [r for r in self.rows if r.inside is not None]
+
+    @property
+    def num_inside(self) -> int:
+        return sum(bool(r.inside) for r in self.compared)
+
+    def score(self) -> str:
+        return f"{self.num_inside} of {len(self.compared)} measures within ±{INSIDE_SD:g} SD"
+
+    def markdown(self) -> str:
+        lines = [f"# Validation against published human {self.gait} near {self.speed_mps:g} m/s", "",
+                 f"{self.score()} of the pooled published mean (studies within the speed window; "
+                 "z = (predicted − mean)/SD).", "",
+                 "| measure | unit | predicted | published mean ± SD | z | inside ±2 SD | studies (n) |",
+                 "|---|---|---|---|---|---|---|"]
+        for r in self.rows:
+            ref = r.reference
+            published = "—" if ref is None else f"{ref.mean:.3g} ± {ref.sd:.2g}"
+            verdict = {None: "—", True: "yes", False: "**no**"}[r.inside]
+            studies = "—" if ref is None else f"{len(ref.studies)} ({ref.n})"
+            z = "—" if math.isnan(r.z) else f"{r.z:+.2f}"
+            lines.append(f"| {r.measure} | {r.unit} | {r.predicted:.3g} | {published} | {z} | {verdict} | {studies} |")
+        lines += ["", "Sources:", ""]
+        cited = sorted({s.citation for r in self.rows if r.reference for s in r.reference.studies})
+        lines += [f"- {c}" for c in cited]
+        return "\n".join(lines) + "\n"
+
+    def write_csv(self, path: Path) -> Path:
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["measure", "unit", "predicted", "published_mean", "published_sd", "n_subjects",
+                        "n_studies", "z", "inside_2sd"])
+            for r in self.rows:
+                ref = r.reference
+                w.writerow([r.measure, r.unit, f"{r.predicted:.6g}",
+                            "" if ref is None else f"{ref.mean:.6g}", "" if ref is None else f"{ref.sd:.6g}",
+                            "" if ref is None else ref.n, "" if ref is None else len(ref.studies),
+                            "" if math.isnan(r.z) else f"{r.z:.4f}", "" if r.inside is None else int(r.inside)])
+        return path
+
+
+def validation_table(view: StrideView, references: dict[str, Reference] | None = None) -> ValidationTable:
+    """Every measure of the view beside its pooled reference (``references_at`` the view's speed)."""
+    references = references_at(view.motion, view.speed_mps) if references is None else references
+    rows = tuple(ValidationRow(k, MEASURES[k][0], v, references.get(k)) for k, v in measure_all(view).items())
+    return ValidationTable(view.motion, view.speed_mps, rows)

@@ -1,0 +1,44 @@
+"""``validate``: a results directory beside published human gait — the table (Markdown, CSV) and the
+overlay plots of predicted curves on the published bands, in one directory."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from drake_runner.errors import InputError
+from drake_runner.results.figures import save_png
+from drake_runner.validation.curves import curve_overlays
+from drake_runner.validation.measures import stride_view
+from drake_runner.validation.table import ValidationTable, validation_table
+
+
+@dataclass(frozen=True)
+class ValidationFiles:
+    table: ValidationTable
+    markdown: Path
+    csv: Path
+    plots: list[Path]
+
+
+def validate_solution(solution, model=None) -> ValidationTable:
+    """The validation table of a ``GaitSolution`` (Python API)."""
+    return validation_table(stride_view(solution, model))
+
+
+def write_validation(solution, out_dir: Path, force: bool = False, model=None) -> ValidationFiles:
+    """Write ``validation.md``, ``validation.csv`` and ``validation_*.png`` into ``out_dir``;
+    existing files are refused unless ``force``."""
+    out_dir = Path(out_dir)
+    view = stride_view(solution, model)
+    table = validation_table(view)
+    overlays = curve_overlays(view)
+    targets = [out_dir / "validation.md", out_dir / "validation.csv"] + [out_dir / f"validation_{n}.png" for n in overlays]
+    existing = [p for p in targets if p.exists()]
+    if existing and not force:
+        raise InputError(f"{existing[0]}: already exists; choose another --out or pass --force to replace it")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    targets[0].write_text(table.markdown())
+    table.write_csv(targets[1])
+    plots = [save_png(fig, out_dir / f"validation_{name}.png") for name, fig in overlays.items()]
+    return ValidationFiles(table, targets[0], targets[1], plots)

@@ -1,0 +1,121 @@
+"""``validate``: the gait measures on a stride with known answers, the pooling of published
+studies (interpolated in speed, spread between studies kept), z-scores and the ±2 SD verdict, the
+written table and overlays, and the CLI (on an unsolved solution: no solving)."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from drake_runner.cli import main
+from drake_runner.validation.measures import MEASURES, StrideView, measure_all
+from drake_runner.validation.reference import Study, at_speed, load_studies, pooled, references_at
+from drake_runner.validation.table import ValidationTable, validation_table
+
+T_STEP, T_SUPPORT = 0.36, 0.26
+
+
+def synthetic_view(motion: str = "running") -> StrideView:
+    """A stride at 1 kHz: a half-sine vertical GRF of 2.5 BW over stance, a sine fore-aft force
+    (−0.4 BW braking, +0.3 propulsive), known joint angles, moments and COM."""
+    t = np.linspace(0.0, 2 * T_STEP, 721)
+    f = t / T_SUPPORT
+    stance = f <= 1.0
+    grf = np.zeros((len(t), 3))
+    grf[stance, 2] = 2.5 * np.sin(np.pi * f[stance])
+    grf[stance, 0] = np.where(f[stance] < 0.5, -0.4, 0.3) * np.sin(2 * np.pi * f[stance]) * np.sign(0.5 - f[stance])
+    grf[stance, 1] = 0.1 * np.sin(np.pi * f[stance])
+    phase = 2 * np.pi * t / (2 * T_STEP)
+    q = {"r_knee_flexion": np.where(stance, 15 + 30 * np.sin(np.pi * f), 20 + 80 * np.sin(np.pi * (t - T_SUPPORT)
+                                                                                       / (2 * T_STEP - T_SUPPORT))),
+         "r_hip_flexion": 10 + 30 * np.cos(phase), "r_ankle_flexion": np.where(stance, -20 * np.sin(np.pi * f), 10.0)}
+    moments = {"r_hip_flexion": -2.0 * np.sin(phase), "r_knee_flexion": np.where(stance, -2.6 * np.sin(np.pi * f), 0.0),
+               "r_ankle_flexion": np.where(stance, 2.4 * np.sin(np.pi * f), 0.0)}
+    return StrideView(t_s=t, grf_right_bw=grf, q_deg=q, moment_Nm_kg=moments,
+                      com_z_m=0.95 + 0.04 * np.cos(2 * np.pi * t / T_STEP), trunk_lean_deg=np.full(len(t), 8.0),
+                      motion=motion, speed_mps=3.0, step_time_s=T_STEP, step_length_m=3.0 * T_STEP,
+                      support_time_s=T_SUPPORT)
+
+
+def test_measures_of_a_known_stride():
+    m = measure_all(synthetic_view())
+    assert m["peak_vertical_grf_bw"] == pytest.approx(2.5, abs=1e-4)
+    assert m["midstance_vertical_grf_bw"] == pytest.approx(2.5, abs=1e-3)
+    assert m["peak_braking_grf_bw"] == pytest.approx(0.4, abs=1e-3)
+    assert m["peak_propulsive_grf_bw"] == pytest.approx(0.3, abs=1e-3)
+    assert m["peak_mediolateral_grf_bw"] == pytest.approx(0.1, abs=1e-4)
+    assert np.isnan(m["impact_peak_vertical_grf_bw"])                 # a single hump has none
+    assert m["contact_time_s"] == T_SUPPORT and m["flight_time_s"] == pytest.approx(T_STEP - T_SUPPORT)
+    assert m["cadence_steps_per_min"] == pytest.approx(60 / T_STEP) and m["duty_factor"] == pytest.approx(T_SUPPORT / (2 * T_STEP))
+    assert m["stance_knee_flexion_peak_deg"] == pytest.approx(45.0, abs=1e-3)
+    assert m["swing_knee_flexion_peak_deg"] == pytest.approx(100.0, abs=0.1)
+    assert m["knee_flexion_at_contact_deg"] == pytest.approx(15.0)
+    assert m["hip_flexion_peak_deg"] == pytest.approx(40.0) and m["hip_extension_peak_deg"] == pytest.approx(20.0)
+    assert m["ankle_dorsiflexion_peak_stance_deg"] == pytest.approx(20.0, abs=1e-3)
+    assert m["peak_hip_extension_moment_Nm_kg"] == pytest.approx(2.0, abs=1e-4)
+    assert m["peak_knee_extension_moment_Nm_kg"] == pytest.approx(2.6, abs=1e-4)
+    assert m["peak_ankle_plantarflexion_moment_Nm_kg"] == pytest.approx(2.4, abs=1e-4)
+    assert m["trunk_lean_deg"] == pytest.approx(8.0) and m["com_vertical_excursion_m"] == pytest.approx(0.08, abs=1e-4)
+    assert set(m) <= set(MEASURES)
+
+
+def test_walking_reads_its_two_peaks_and_its_loading_response_knee():
+    v = synthetic_view("walking")
+    f = v.stance_fraction()
+    grf = v.grf_right_bw.copy()
+    grf[v.stance, 2] = 1.1 * np.sin(np.pi * f[v.stance]) ** 0.3 - 0.35 * np.sin(np.pi * f[v.stance]) ** 8
+    knee = np.where(v.stance, 5 + 15 * np.sin(2 * np.pi * f) * (f < 0.5) + 35 * np.clip(2 * f - 1.2, 0, 1), 60.0)
+    m = measure_all(StrideView(**{**v.__dict__, "grf_right_bw": grf, "q_deg": {**v.q_deg, "r_knee_flexion": knee}}))
+    assert m["walking_first_peak_vertical_grf_bw"] > m["midstance_vertical_grf_bw"] < m["walking_second_peak_vertical_grf_bw"]
+    assert m["stance_knee_flexion_peak_deg"] == pytest.approx(20.0, abs=0.05)   # not the pre-swing 40°
+    assert "impact_peak_vertical_grf_bw" not in m and "flight_time_s" not in m
+
+
+def test_sources_are_interpolated_in_speed_and_pooled_with_their_spread():
+    a = [Study("x", 2.5, 2.0, 0.2, 20, "A 2020"), Study("x", 3.5, 3.0, 0.4, 20, "A 2020")]
+    b = [Study("x", 3.0, 3.5, 0.1, 10, "B 2021")]
+    mid = at_speed(a, 3.0, 0.5)
+    assert (mid.mean, mid.sd) == pytest.approx((2.5, 0.3))
+    assert at_speed(a, 4.2, 0.5) is None and at_speed(a, 3.9, 0.5).mean == 3.0
+    ref = references_at("running", 3.0, a + b)["x"]
+    mean, sd, n = pooled([mid, b[0]])
+    assert (ref.mean, ref.sd, ref.n) == (mean, sd, n) == (pytest.approx(17.0 / 6), pytest.approx(sd), 30)
+    assert sd > 0.3                                # the two studies disagree: the band widens
+    assert ref.z_score(ref.mean + 2 * ref.sd) == pytest.approx(2.0)
+
+
+def test_the_published_data_give_a_reference_for_most_measures_at_3_m_s():
+    refs = references_at("running", 3.0, load_studies("running"))
+    assert {"peak_vertical_grf_bw", "peak_braking_grf_bw", "contact_time_s", "stance_knee_flexion_peak_deg",
+            "peak_knee_extension_moment_Nm_kg", "trunk_lean_deg", "com_vertical_excursion_m"} <= set(refs)
+    assert all(r.sd > 0 and r.n > 0 for r in refs.values())
+
+
+def test_table_scores_and_writes(tmp_path):
+    view = synthetic_view()
+    table = validation_table(view)
+    assert isinstance(table, ValidationTable) and table.compared
+    assert table.num_inside == sum(abs(r.z) <= 2 for r in table.compared)
+    text = table.markdown()
+    assert table.score() in text and "| peak_vertical_grf_bw | BW | 2.5 |" in text
+    rows = list(csv.DictReader(open(table.write_csv(tmp_path / "v.csv"))))
+    assert {r["measure"] for r in rows} == {r.measure for r in table.rows}
+
+
+def test_validate_command_writes_the_table_and_refuses_to_overwrite(tmp_path, capsys):
+    from drake_runner.case import case_from_dict
+    from drake_runner.study import GaitStudy
+
+    case = case_from_dict({"motion": "running", "name": "template", "settings": {
+        "speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0}, "model": {"strength": "thesis"},
+        "solver": {"stages": []}}, "t.toml")
+    results = GaitStudy(case).unsolved().save(tmp_path / "res", plots=False)
+    assert main(["validate", str(results)]) == 0
+    out = capsys.readouterr().out
+    assert "measures within ±2 SD" in out and (results / "validation" / "validation.md").is_file()
+    assert any(p.name.startswith("validation_") and p.suffix == ".png" for p in (results / "validation").iterdir())
+    assert main(["validate", str(results)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert main(["validate", str(results), "--force"]) == 0
