@@ -106,8 +106,8 @@ def test_strength_needs_the_transcription_ipopt_gets(small):
 
 
 def test_strength_stage_is_named_and_the_solve_options_have_no_strength():
-    """solve knows nothing of the study: its stages are 'feasible' and 'optimal' only."""
-    with pytest.raises(InputError, match="allowed stages are 'feasible', 'optimal'"):
+    """solve knows nothing of the study: its stages are 'feasible', 'relaxed' and 'optimal' only."""
+    with pytest.raises(InputError, match="allowed stages are 'feasible', 'relaxed', 'optimal'"):
         SolveOptions(solver="ipopt", stages=("strength",))
 
 

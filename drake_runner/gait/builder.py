@@ -136,6 +136,8 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
     knots += [k for k in knots if any(abs(k - t) < TOL_S for t in c1)]        # double knots: C¹ there
     motion = BsplineMotion(disc.num_control_points, spec.duration_s, interior_knots_s=knots)
     grid = TimeGrid.from_breakpoints(list(motion.knots_s) + bounds[1:-1], disc.points_per_interval)
+    if disc.output_rate_hz is not None:
+        grid = grid.with_output_times(disc.output_rate_hz)
     if c1:   # the strike at a double knot is sampled on both sides (the phase before ends at t⁻)
         grid = grid.with_times([t - C1_SAMPLE_GAP_S for t in c1])
     dynamics = WholeBodyDynamics(model.plant, loads, foot_points(model) + list(spec.tracked_points))

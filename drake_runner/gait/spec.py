@@ -185,11 +185,14 @@ class MotionSamples:
 class Discretization:
     """``num_control_points`` per coordinate over the whole spec, ``points_per_interval`` grid points
     inside each knot interval; at each of ``c1_times_s`` (phase boundaries) a double knot leaves the
-    accelerations free to jump (a strike inside the problem), and the grid samples both sides."""
+    accelerations free to jump (a strike inside the problem), and the grid samples both sides. With
+    ``output_rate_hz`` the grid also holds every time a solution is sampled at (``motion.grid.
+    output_times``): each path constraint then holds at every output sample, not only between."""
 
     num_control_points: int
     points_per_interval: int
     c1_times_s: tuple[float, ...] = ()
+    output_rate_hz: float | None = None
 
 
 @dataclass(frozen=True)

@@ -31,12 +31,12 @@ import numpy as np
 
 from drake_runner.constraints.coupling import ArmLegCoupling, coupling_points
 from drake_runner.constraints.selection import Row
-from drake_runner.costs.activation import ActivationEffort
-from drake_runner.costs.effort import TorqueEffort
+from drake_runner.constants import OUTPUT_RATE_HZ
 from drake_runner.costs.impulse import StrikeImpulse
 from drake_runner.costs.yaw_moment import YawMomentGoal
 from drake_runner.errors import FieldError
 from drake_runner.gaits import Gait
+from drake_runner.gait.effort import EFFORTS, effort_goal
 from drake_runner.gait.footprint import Footprint
 from drake_runner.gait.path import RunningPath
 from drake_runner.gait.running_timing import RunningTiming, running_timing
@@ -60,7 +60,7 @@ STANCES = {
                  ("foot flat", "flat_with_toes", "rearfoot", "mid"),
                  ("heel-off", "ball_hinge", "forefoot", "toe_off")),
 }
-EFFORTS = ("torque_squared", "activation")
+
 
 
 @dataclass(frozen=True)
@@ -90,6 +90,7 @@ class RunningSettings:
     no_slip: str = choice("strike", choices=("strike", "all"))     # zero contact velocity at the strike (Eq 7.30) or every knot
     num_control_points: int = integer(12, minimum=7)                # per DOF and step (one cubic span per phase)
     points_per_interval: int = integer(2, minimum=0)
+    sample_at_output: bool = flag(False)                           # constraints at every 250 Hz output sample too
     freeze_set: str = freeze_set("running")
     objective_scale: float = number(1e-4, lo=0.0, lo_open=True)
     arm_leg_coupling: bool = flag(False)                            # thesis Eq 10.3
@@ -128,12 +129,13 @@ def running_spec(model: HumanModel, settings: RunningSettings, ground: GroundPla
         right, left = (_footprint(model, path, side, s, n, ground) for side, s, n in (("r", 0.0, -D), ("l", sl, D)))
         phases = step_phases(timing, right, "l", settings.stance) + step_phases(timing, left, "r", settings.stance)
         end = EndStateMap.along_path(model, path, 2 * sl, rise_m=2 * float(ground.height_m(sl, 0.0)))
-        grid = Discretization(2 * settings.num_control_points - 2, settings.points_per_interval, (timing.step_time_s,))
+        grid = Discretization(2 * settings.num_control_points - 2, settings.points_per_interval, (timing.step_time_s,),
+                              _output_rate(settings))
     else:
         right = _footprint(model, path, "r", 0.0, -D, ground)
         phases = step_phases(timing, right, "l", settings.stance)
         end = EndStateMap.mirror(model, np.array([sl, 0.0, float(ground.height_m(sl, 0.0))]))
-        grid = Discretization(settings.num_control_points, settings.points_per_interval)
+        grid = Discretization(settings.num_control_points, settings.points_per_interval, (), _output_rate(settings))
     mid_support = timing.support_time_s / 2
     template = TemplateSpec(running_leg_pattern_deg, timing.step_time_s,
                             timing.support_time_s / (2 * timing.step_time_s), timing.speed_mps, mid_support,
@@ -164,6 +166,11 @@ def step_phases(timing: RunningTiming, stance: Footprint, swing_side: str, seque
     return phases + [Phase("flight", T - t_s, (FootState(side), FootState(swing_side)))]
 
 
+def _output_rate(settings) -> float | None:
+    """The rate of the solution's samples, when the constraints must hold at each of them."""
+    return OUTPUT_RATE_HZ if settings.sample_at_output else None
+
+
 def _footprint(model, path: RunningPath, side: str, s_m: float, n_m: float, ground: GroundPlane) -> Footprint:
     """The print of foot ``side`` at arc length s, n to the left of the running line, pointing along it."""
     x, y, yaw = path.roll(s_m, n_m)
@@ -189,20 +196,6 @@ def _running_goals(settings: RunningSettings, timing: RunningTiming):
                                      settings.yaw_weight))
         return out
     return goals
-
-
-def effort_goal(ctx: GaitContext, effort: str, weight: float, tau_scale: np.ndarray | None = None):
-    """The effort: ``"torque_squared"`` Σ(c·τ)² (c = ``tau_scale``, default 1 on every body joint;
-    thesis Eq 7.17a, walking paper Eq 26) or ``"activation"`` Σ a² of the measured strength set's
-    muscle-tendon generators (``costs.activation``; needs a measured ``[model] strength``)."""
-    if effort == "activation":
-        if ctx.actuation is None:
-            raise FieldError("effort", effort, "needs measured joint strength: [model] strength = "
-                             "\"measured\" or \"dynamometry\" (the thesis's constant limits have no activation)")
-        return ActivationEffort(ctx.actuation, weight)
-    if tau_scale is None:
-        tau_scale = np.r_[np.zeros(6), np.ones(ctx.model.num_positions - 6)]
-    return TorqueEffort(tau_scale, weight)
 
 
 def _arm_leg_coupling(settings: RunningSettings):

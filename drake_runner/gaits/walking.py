@@ -34,11 +34,12 @@ import numpy as np
 from drake_runner.constraints.coupling import ArmLegCoupling
 from drake_runner.constraints.knee_window import knee_window
 from drake_runner.constraints.self_avoidance import SelfAvoidance
-from drake_runner.costs.effort import TorqueEffort
+from drake_runner.constants import OUTPUT_RATE_HZ
 from drake_runner.dynamics.whole_body import SharedSupport, TrackedPoint
 from drake_runner.gaits import Gait
 from drake_runner.gait.footprint import Footprint, convex_hull_ccw
-from drake_runner.gait.settings import flag, freeze_set, integer, number
+from drake_runner.gait.effort import EFFORTS, effort_goal
+from drake_runner.gait.settings import choice, flag, freeze_set, integer, number
 from drake_runner.gait.spec import (ContactPolicy, Discretization, EndStateMap, FootState, GaitContext, GaitSpec,
                                     Phase, TemplateSpec)
 from drake_runner.gait.template import walking_leg_pattern_deg
@@ -58,6 +59,7 @@ class WalkingSettings:
     friction_coefficient: float = number(0.8, lo=0.0, hi=2.0, lo_open=True)
     clearance_m: float = number(1e-3, lo=0.0, hi=0.1, unit="m")         # swing-foot points above ground
     contact_band_m: float = number(2e-3, lo=0.0, hi=0.02, unit="m")     # held coordinates between knots
+    effort: str = choice("normalized", choices=EFFORTS)   # Eq 26 (τ/τ_limit)², or Σ a² (muscle-tendon activation)
     torque_weight: float = number(1.0, lo=0.0)
     knee_target_deg: float = number(60.0, lo=0.0, hi=120.0, unit="deg")     # Eq 34
     knee_half_width_deg: float = number(5.0, lo=0.0, hi=30.0, unit="deg")
@@ -67,6 +69,7 @@ class WalkingSettings:
     periodic_accelerations: bool = flag(False)   # q̈(T) = mirror(q̈(0)) too: GRF and ZMP continuous across heel strike
     num_control_points: int = integer(6, minimum=6)                      # per DOF (the paper's); one cubic span per phase
     points_per_interval: int = integer(3, minimum=0)
+    sample_at_output: bool = flag(False)                                 # constraints at every 250 Hz output sample too
     freeze_set: str = freeze_set("walking")
     objective_scale: float = number(1.0, lo=0.0, lo_open=True)
 
@@ -101,7 +104,8 @@ def walking_spec(model: HumanModel, settings: WalkingSettings) -> GaitSpec:
     return GaitSpec(
         motion="walking", description="the walking step", phases=phases,
         end_state=EndStateMap.mirror(model, np.array([L, 0.0, 0.0]), accelerations=settings.periodic_accelerations),
-        discretization=Discretization(settings.num_control_points, settings.points_per_interval),
+        discretization=Discretization(settings.num_control_points, settings.points_per_interval, (),
+                                      OUTPUT_RATE_HZ if settings.sample_at_output else None),
         contact=ContactPolicy(settings.friction_coefficient, settings.clearance_m, settings.contact_band_m,
                               band_horizontal=True, no_slip="all"),
         template=template, timing=timing, freeze_set=settings.freeze_set, objective_scale=settings.objective_scale,
@@ -118,13 +122,9 @@ def limb_points() -> list[TrackedPoint]:
 
 
 def _normalised_effort(settings: WalkingSettings):
-    """Eq 26: torques normalised by their limits."""
+    """Eq 26 (torques normalised by their limits) or the activation effort (``settings.effort``)."""
     def goals(ctx: GaitContext) -> list:
-        model = ctx.model
-        tau_max = np.maximum(np.abs(model.tau_lower), np.abs(model.tau_upper))
-        with np.errstate(divide="ignore"):
-            tau_scale = np.where(np.arange(model.num_positions) < 6, 0.0, 1.0 / tau_max)
-        return [TorqueEffort(tau_scale, settings.torque_weight)]
+        return [effort_goal(ctx, settings.effort, settings.torque_weight)]
     return goals
 
 

@@ -7,11 +7,17 @@ knots and between them). Integrals use the trapezoidal rule on the same grid.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from drake_runner.errors import InputError
+
+
+def output_times(duration_s: float, rate_hz: float) -> np.ndarray:
+    """The times at which a solution is sampled: uniform over [0, duration] at ≥ ``rate_hz``."""
+    return np.linspace(0.0, duration_s, int(math.ceil(duration_s * rate_hz)) + 1)
 
 
 @dataclass(frozen=True)
@@ -44,6 +50,13 @@ class TimeGrid:
     def with_times(self, extra_times_s) -> "TimeGrid":
         """This grid with further sample times inserted (e.g. just before a strike)."""
         return TimeGrid.from_times(np.sort(np.r_[self.times_s, np.asarray(extra_times_s, float)]))
+
+    def with_output_times(self, rate_hz: float, tol_s: float = 1e-9) -> "TimeGrid":
+        """This grid with every time of ``output_times`` over its span that it does not already
+        hold (within ``tol_s``): constraints at these samples hold at every sample of a solution."""
+        extra = output_times(float(self.times_s[-1]), rate_hz)
+        near = np.abs(extra[:, None] - self.times_s[None, :]).min(axis=1) <= tol_s
+        return self.with_times(extra[~near])
 
     @property
     def num_samples(self) -> int:

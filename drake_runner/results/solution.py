@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -38,17 +37,18 @@ from typing import Any
 
 import numpy as np
 
-from drake_runner.constants import GRAVITY_M_S2
+from drake_runner.constants import GRAVITY_M_S2, OUTPUT_RATE_HZ
 from drake_runner.dynamics.whole_body import SharedSupport
 from drake_runner.errors import InputError
 from drake_runner.gait.spec import MotionSamples
 from drake_runner.ground import GroundPlane
+from drake_runner.motion.grid import output_times
 from drake_runner.problem import format_violation_report
 from drake_runner.results import plots
 from drake_runner.results.figures import save_png
 from drake_runner.results.summary import SolutionSummary, json_ready
 
-SAMPLE_RATE_HZ = 250.0            # ≥ 200 Hz as issue 4 asks
+SAMPLE_RATE_HZ = OUTPUT_RATE_HZ   # ≥ 200 Hz as issue 4 asks
 NUM_BASE = 6
 GRF_COLUMNS = ("grf_x_N", "grf_y_N", "grf_z_N")
 ZMP_COLUMNS = ("zmp_x_m", "zmp_y_m")
@@ -262,7 +262,7 @@ def sample_problem(gait, x: np.ndarray, sample_rate_hz: float = SAMPLE_RATE_HZ) 
     evaluator = gait.problem.evaluator
     layout = evaluator.dynamics.layout
     duration = evaluator.motion.duration_s
-    t = np.linspace(0.0, duration, int(math.ceil(duration * sample_rate_hz)) + 1)
+    t = output_times(duration, sample_rate_hz)
     q, v, vdot = evaluator.states(x, t)
     supports = [gait.support_at(tk) for tk in t]
     y = np.array([evaluator.values_at(q[k], v[k], vdot[k], supports[k]) for k in range(len(t))])

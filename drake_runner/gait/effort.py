@@ -1,0 +1,34 @@
+"""The effort a gait minimises, one recipe for every gait: the thesis's torque² (Eq 7.17a), the walking
+paper's torques normalised by their constant limits (Eq 26), or the squared activations of a measured
+strength set's muscle-tendon generators (``costs.activation``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_runner.costs.activation import ActivationEffort
+from drake_runner.costs.effort import TorqueEffort
+from drake_runner.errors import FieldError
+from drake_runner.gait.spec import GaitContext
+
+EFFORTS = ("torque_squared", "normalized", "activation")
+
+
+def effort_goal(ctx: GaitContext, effort: str, weight: float):
+    """The goal of ``effort`` (one of ``EFFORTS``) × ``weight``: "torque_squared" Σ τ² over the body
+    joints, "normalized" Σ (τ/τ_limit)² with τ_limit = max(|lower|, |upper|) of the model's limits,
+    "activation" Σ a² (needs a measured ``[model] strength``)."""
+    if effort == "activation":
+        if ctx.actuation is None:
+            raise FieldError("effort", effort, "needs measured joint strength: [model] strength = "
+                             "\"measured\" or \"dynamometry\" (the thesis's constant limits have no activation)")
+        return ActivationEffort(ctx.actuation, weight)
+    model = ctx.model
+    body = np.arange(model.num_positions) >= 6
+    if effort == "normalized":
+        tau_max = np.maximum(np.abs(model.tau_lower), np.abs(model.tau_upper))
+        with np.errstate(divide="ignore"):
+            return TorqueEffort(np.where(body, 1.0 / tau_max, 0.0), weight)
+    return TorqueEffort(body.astype(float), weight)
+
+
