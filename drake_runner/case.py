@@ -16,7 +16,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     body_mass_kg = 70.49               # 20 … 200 kg
 
     [model]                            # optional
-    limit_set = "running"              # "running" | "upper_body" | "walking" (default: the gait's)
+    limit_set = "anatomical"           # a set of models/limits.toml (running, upper_body, walking, anatomical); default: the gait's
     strength = "measured"              # "measured" (default) | "dynamometry" | "thesis" (Table 7.5, the seeds' cases)
     torque_scale = 1.0                 # > 0 … 10, multiplies every torque limit
     [model.joint_limit_overrides_deg]  # joint name or Q number = [lower, upper] in DEGREES
@@ -67,7 +67,6 @@ from drake_runner.solve import SOLVERS, STAGES, SolveOptions
 from drake_runner.dynamics.grid_evaluator import DERIVATIVES
 from drake_runner.model.human import STRENGTH_SETS
 
-LIMIT_SETS = ("running", "upper_body", "walking")
 REFERENCE_STATURE_M = 1.77
 
 
@@ -302,7 +301,8 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
     # [model]
     model = data.get("model", {})
     c.keys(model, "model", ("limit_set", "strength", "torque_scale", "joint_limit_overrides_deg"))
-    limit_set = c.string("model.limit_set", model.get("limit_set", entry.limit_set), LIMIT_SETS)
+    limit_set = c.string("model.limit_set", model.get("limit_set", entry.limit_set),
+                         tuple(model_data.limit_sets_deg))
     strength = c.string("model.strength", model.get("strength", "measured"), STRENGTH_SETS)
     torque_scale = c.number("model.torque_scale", model.get("torque_scale", 1.0), 0.0, 10.0, lo_open=True)
     overrides_raw = model.get("joint_limit_overrides_deg", {})
