@@ -17,6 +17,7 @@ from drake_runner.results.physics_checks import impulse_balance
 from drake_runner.case import case_from_dict
 from drake_runner.study import GaitStudy
 from drake_runner.results.solution import PLOT_FILES, GaitSolution
+from drake_runner.validation.write import validate_solution
 
 TINY = {"motion": "running", "name": "tiny",
         "settings": {"speed_mps": 3.2, "num_control_points": 7, "points_per_interval": 0},
@@ -101,6 +102,23 @@ def test_report_of_an_unconverged_case_shows_its_violations(tiny_dir, tmp_path):
     assert main(["report", str(tiny_dir), "--out", str(out)]) == 0
     text = out.read_text()
     assert "**NOT CONVERGED**" in text and "constraint group(s) violated" in text
+
+
+def test_report_sets_an_unloaded_straight_run_beside_published_gait(tiny_dir, tmp_path):
+    out = tmp_path / "tiny.md"
+    assert main(["report", str(tiny_dir), "--out", str(out)]) == 0
+    text = out.read_text()
+    table = validate_solution(GaitSolution.load(tiny_dir))
+    assert "## Human-likeness: validation against published human running near 3.2 m/s" in text
+    assert table.score() in text and len(table.compared) >= 10
+    for row in table.compared:
+        assert f"| {row.measure} | {row.unit} | {row.predicted:.3g} | {row.reference.mean:.3g} " in text
+
+
+@pytest.mark.slow
+def test_report_does_not_compare_a_loaded_run(solved):
+    assert main(["report", str(solved)]) == 0
+    assert "Not compared: the published references are of unloaded people" in (solved / "report.md").read_text()
 
 
 def _markdown_rows(text: str) -> tuple[list[str], list[list[str]]]:

@@ -9,6 +9,7 @@ regenerated from the trajectory when missing.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,8 @@ from drake_runner.results.physics_checks import impulse_balance
 from drake_runner.results.solution import PLOT_FILES, GaitSolution
 from drake_runner.results.summary import SolutionSummary
 from drake_runner.results.tables import GRF_COMPONENTS
+from drake_runner.validation.reference import SPEED_WINDOW_MPS
+from drake_runner.validation.write import validate_solution
 
 REPORT_FILE = "report.md"
 GRF_AXES = {"forward": 0, "lateral": 1, "vertical": 2}
@@ -55,7 +58,7 @@ def report_markdown(solution: GaitSolution, directory: Path, report_path: Path) 
     parts = [f"# {s.name}\n", f"{description}\n" if description else "",
              f"Results directory: `{directory}`\n",
              _case_section(s), _timing_section(s), _convergence_section(s), _objective_section(s),
-             _peaks_section(s), _active_section(s), _impulse_section(solution),
+             _peaks_section(s), _active_section(s), _impulse_section(solution), _validation_section(solution),
              _plots_section(directory, report_path)]
     return "\n".join(p for p in parts if p)
 
@@ -158,6 +161,16 @@ def _impulse_section(solution: GaitSolution) -> str:
             f"T = {span_s:.4f} s and give no net horizontal impulse. Worst deviation: "
             f"{100 * worst:.2f} % of the weight impulse.\n\n"
             + _table(("axis", "∫F dt N·s", "expected N·s", "∫F dt / (W T)", "expected"), rows))
+
+
+def _validation_section(solution: GaitSolution) -> str:
+    s = solution.summary
+    radius_m = float((s.case or {}).get("settings", {}).get("path_radius_m", math.inf))
+    if s.external_loads or s.motion not in SPEED_WINDOW_MPS or math.isfinite(radius_m):
+        return ("## Human-likeness\n\nNot compared: the published references are of unloaded people "
+                "walking or running straight on the level.\n")
+    table = validate_solution(solution).markdown().replace("# Validation", "## Human-likeness: validation", 1)
+    return table + "\n`drake-runner validate DIR` writes this table as CSV and the curve overlays.\n"
 
 
 def _plots_section(directory: Path, report_path: Path) -> str:
