@@ -13,19 +13,45 @@ import numpy as np
 
 from drake_runner.constraints.actuation import StrengthLimits
 from drake_runner.constraints.base import GridConstraint, LinearConstraint, Violation, excess_over_bounds
-from drake_runner.constraints.limits import TORQUE_LIMITS_GROUP, TorqueLimits
+from drake_runner.constraints.limits import TorqueLimits
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
+from drake_runner.model.joint_groups import ALL_JOINTS
 
 MAX_TORQUE_SCALE = 10.0   # upper bound of a torque-limit scale variable
 
 
 @dataclass(frozen=True)
 class LimitScale:
-    """Every joint-torque limit × a decision variable s ∈ [0, ``upper``], with ``weight``·s added to
-    the (scaled) objective: the strength study's problem."""
+    """Every joint-torque limit of group g × a decision variable s_g ∈ [0, ``upper``], with
+    ``weight``·Σ_g s_g added to the (scaled) objective: the strength study's problem. A limit's group
+    is its coordinate's (``group_of_coordinate``, by generalized coordinate; −1: no group, None:
+    every limit in one group); a single scale is the one-group case."""
 
     weight: float
     upper: float = MAX_TORQUE_SCALE
+    group_names: tuple[str, ...] = (ALL_JOINTS,)
+    group_of_coordinate: tuple[int, ...] | None = None
+
+    @property
+    def num_groups(self) -> int:
+        return len(self.group_names)
+
+    def groups_of(self, coordinates: np.ndarray) -> np.ndarray:
+        """The group index of each of ``coordinates`` (generalized-coordinate indices)."""
+        coordinates = np.asarray(coordinates, dtype=int)
+        if self.group_of_coordinate is None:
+            return np.zeros(len(coordinates), dtype=int)
+        return np.asarray(self.group_of_coordinate, dtype=int)[coordinates]
+
+    def matrix(self, coordinates: np.ndarray) -> np.ndarray:
+        """The one-hot (len(coordinates) × num_groups) G with G[i, g] = 1 if coordinate i is in
+        group g: the limits' scales are G @ s. A coordinate in no group may not be limited."""
+        groups = self.groups_of(coordinates)
+        if np.any(groups < 0):
+            raise ValueError(f"limited coordinates {np.asarray(coordinates)[groups < 0].tolist()} are in no group")
+        G = np.zeros((len(groups), self.num_groups))
+        G[np.arange(len(groups)), groups] = 1.0
+        return G
 
 
 @dataclass
@@ -47,14 +73,34 @@ class PredictionProblem:
     def num_variables(self) -> int:
         return self.evaluator.num_variables
 
-    def with_limit_scale(self, weight: float, upper: float = MAX_TORQUE_SCALE) -> "PredictionProblem":
-        """This problem with every torque limit × a variable s ∈ [0, upper] and weight·s in the
-        objective (the strength study; the transcription needs the lifted form for it)."""
-        if self.torque_limits() is None:
+    def with_limit_scale(self, weight: float, upper: float = MAX_TORQUE_SCALE, group_names: tuple[str, ...] = (ALL_JOINTS,),
+                         group_of_coordinate: tuple[int, ...] | None = None) -> "PredictionProblem":
+        """This problem with every torque limit × a variable s_g ∈ [0, upper] of its group (default:
+        one for all) and weight·Σ s_g in the objective (the strength study; the transcription needs
+        the lifted form for it). The limits are the measured strength limits |a| ≤ s_g if the
+        problem has them, else the constant torque limits s_g·τ_lower ≤ τ ≤ s_g·τ_upper."""
+        if self.scaled_limits() is None:
             raise ValueError("the problem has no joint torque limits to scale")
-        scaled = dataclasses.replace(self, limit_scale=LimitScale(weight, upper))
+        spec = LimitScale(weight, upper, tuple(group_names), group_of_coordinate)
+        scaled = dataclasses.replace(self, limit_scale=spec)
         scaled.transcription_cache = self.transcription_cache      # same rows, same sparsity
         return scaled
+
+    def scaled_limits(self) -> "TorqueLimits | StrengthLimits | None":
+        """The limits a ``LimitScale`` scales: the enforced measured strength limits, or else the
+        constant joint-torque limits (None: neither)."""
+        if self.strength is not None and self.strength.enforced:
+            return self.strength
+        return self.torque_limits()
+
+    def required_scales(self, x: np.ndarray, spec: LimitScale | None = None) -> list[tuple[float, str, float]]:
+        """Per group of ``spec`` (default: this problem's ``limit_scale``, else one group): the
+        smallest factor on the group's limits that x satisfies, the limit that needs it and its
+        time (s) (``required_scales`` of ``scaled_limits``)."""
+        spec = spec or self.limit_scale or LimitScale(0.0)
+        tau = self.evaluator.dynamics.layout.slices["tau"]
+        return self.scaled_limits().required_scales(self.evaluator, x, lambda channels: spec.groups_of(channels - tau.start),
+                                                    spec.num_groups)
 
     def relaxed(self) -> "PredictionProblem":
         """This problem with its measured strength limits not enforced (their torque box stays):
@@ -64,10 +110,14 @@ class PredictionProblem:
         return relaxed
 
     def progress_note(self, x: np.ndarray) -> str:
-        """What a progress line adds at x: the torque-limit scale x needs when the limits are scaled."""
+        """What a progress line adds at x: the largest limit scale x needs when the limits are scaled
+        (and its group when there are several)."""
         if self.limit_scale is None:
             return ""
-        return f"  torque scale {self.torque_limits().required_scale(self.evaluator, x)[0]:.4f}"
+        needs = [n[0] for n in self.required_scales(x)]
+        g = int(np.argmax(needs))
+        where = f" ({self.limit_scale.group_names[g]})" if self.limit_scale.num_groups > 1 else ""
+        return f"  torque scale {needs[g]:.4f}{where}"
 
     def torque_limits(self) -> TorqueLimits | None:
         """The joint-torque-limit family (None if the problem has none)."""
@@ -79,22 +129,23 @@ class PredictionProblem:
 
     def violations(self, x: np.ndarray, tol: float = 0.0) -> list[Violation]:
         """Worst violation of every constraint group above ``tol``, sorted worst first; with a
-        ``limit_scale`` without the torque limits (x needs the scale it reaches,
-        ``TorqueLimits.required_scale``)."""
+        ``limit_scale`` without the limits it scales (x needs the scales it reaches,
+        ``required_scales``)."""
         found: dict[str, Violation] = {}
 
         def keep(v: Violation | None):
             if v is not None and v.amount > tol and (v.group not in found or v.amount > found[v.group].amount):
                 found[v.group] = v
 
+        scaled = self.scaled_limits() if self.limit_scale is not None else None     # x needs s
         for c in self.path_constraints:
-            if not (self.limit_scale is not None and c.group == TORQUE_LIMITS_GROUP):   # scaled: x needs s
+            if c is not scaled:
                 keep(c.worst_violation(self.evaluator, x))
         for c in self.linear_constraints:
             keep(_worst(c.group, c.A @ x, c.lower, c.upper, c.labels))
         if self.x_lower is not None:
             keep(_worst("joint angle limits", x, self.x_lower, self.x_upper, self.bound_labels))
-        if self.strength is not None and self.strength.enforced:
+        if self.strength is not None and self.strength.enforced and self.strength is not scaled:
             keep(self.strength.worst_violation(self.evaluator, x))
         return sorted(found.values(), key=lambda v: -v.amount)
 

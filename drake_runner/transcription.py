@@ -18,7 +18,9 @@ Two forms, one per solver (``LIFTED_SOLVERS``):
   quadratic; a sum-of-squares goal that asks for it (``SampleSquaresGoal.as_variables``) gets
   v_k = r_k(x) and the cost Σ w·|v_k|² (the yaw moment, Eq 10.2d). A problem whose torque limits
   are scaled by a variable (``PredictionProblem.limit_scale``, the strength study) gets that
-  variable s ∈ [0, upper], the cost weight·s and the rows s·τ_lower ≤ u_k ≤ s·τ_upper.
+  variables s_g ∈ [0, upper], one per joint group g (one for all: the single-scale study), the cost
+  weight·Σ s_g and the rows s_g(j)·τ_lower,j ≤ u_k,j ≤ s_g(j)·τ_upper,j; with measured strength
+  the activation rows become −s_g(j) ≤ a_k,j ≤ s_g(j).
 
 Why two: Drake's IPOPT evaluates costs with their gradient at every point it tries, constraints with
 values only (derivatives where it asks for the Jacobian). With a goal a function of x, every
@@ -30,6 +32,8 @@ keeps the plain form.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
@@ -43,7 +47,7 @@ from drake_runner.costs.effort import TorqueEffort
 from drake_runner.costs.squares import SampleSquaresGoal
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 from drake_runner.errors import InputError
-from drake_runner.problem import PredictionProblem
+from drake_runner.problem import LimitScale, PredictionProblem
 
 LIFTED_SOLVERS = ("ipopt",)   # solvers that get the lifted form (sample outputs as variables)
 PATTERN_PROBES = 3            # random points at which a sample's Jacobian structure is probed
@@ -59,9 +63,9 @@ def transcribe(problem: PredictionProblem, solver: str, with_goals: bool = True,
     if problem.strength is not None and not lifted:
         raise InputError(f"solver {solver!r}: measured torque limits (joint strength that depends on angle, velocity "
                          f"and tendon stretch) need the lifted form of {', '.join(LIFTED_SOLVERS)}")
-    if problem.limit_scale is not None and not (lifted and with_goals and problem.torque_limits() is not None):
-        raise InputError(f"solver {solver!r}: a torque-limit scale (the strength study) needs goals, one "
-                         f"torque-limit family and the lifted form of {', '.join(LIFTED_SOLVERS)}")
+    if problem.limit_scale is not None and not (lifted and with_goals and problem.scaled_limits() is not None):
+        raise InputError(f"solver {solver!r}: a torque-limit scale (the strength study) needs goals, torque "
+                         f"limits and the lifted form of {', '.join(LIFTED_SOLVERS)}")
     evaluator, cache = problem.evaluator, problem.transcription_cache
     prog = MathematicalProgram()
     x = prog.NewContinuousVariables(problem.num_variables, "P")
@@ -72,17 +76,17 @@ def transcribe(problem: PredictionProblem, solver: str, with_goals: bool = True,
     for c in problem.linear_constraints:
         prog.AddLinearConstraint(c.A, c.lower, c.upper, x).evaluator().set_description(c.group)
     constraints, goals = problem.path_constraints, problem.goals if with_goals else []
+    scales = _add_limit_scales(prog, problem, x0) if problem.limit_scale is not None else None
     if lifted and problem.strength is not None:
         efforts = [g for g in goals if isinstance(g, (TorqueEffort, ActivationEffort))]
         add_actuation(prog, evaluator, x, problem.strength.actuation, efforts, problem.objective_scale, x0, cache,
-                      limits=problem.strength.enforced)
+                      limits=problem.strength.enforced, scales=scales)
         goals = [g for g in goals if g not in efforts]
     if lifted and goals:
         limits = problem.torque_limits()
         if limits is not None:
-            scale = _add_limit_scale(prog, problem, limits, x0) if problem.limit_scale is not None else None
             add_torque_variables(prog, evaluator, x, limits, [g for g in goals if isinstance(g, TorqueEffort)],
-                                 problem.objective_scale, x0, cache, scale)
+                                 problem.objective_scale, x0, cache, scales)
             constraints = [c for c in constraints if c is not limits]
             goals = [g for g in goals if not isinstance(g, TorqueEffort)]
         lifted_goals = [g for g in goals if isinstance(g, SampleSquaresGoal) and g.as_variables]
@@ -95,15 +99,30 @@ def transcribe(problem: PredictionProblem, solver: str, with_goals: bool = True,
     return prog, x
 
 
-def _add_limit_scale(prog, problem: PredictionProblem, limits: TorqueLimits, x0):
-    """The limit scale s ∈ [0, upper] with the cost weight·s, started at the scale x0 needs."""
+@dataclass(frozen=True)
+class ScaleVariables:
+    """The limit scales s_g of a program (``PredictionProblem.limit_scale``) and their groups."""
+
+    variables: np.ndarray      # s_g, one per group
+    spec: LimitScale
+
+    def matrix(self, channels: np.ndarray, tau_start: int) -> np.ndarray:
+        """G (len(channels) × groups): the scale of each limited torque channel is G @ s."""
+        return self.spec.matrix(np.asarray(channels) - tau_start)
+
+
+def _add_limit_scales(prog, problem: PredictionProblem, x0) -> ScaleVariables:
+    """One limit scale s_g ∈ [0, upper] per group with the cost weight·Σ s_g, each started at the
+    scale x0 needs for its group (clipped to upper)."""
     spec = problem.limit_scale
-    scale = prog.NewContinuousVariables(1, "torque_scale")[0]
-    prog.AddBoundingBoxConstraint(0.0, spec.upper, scale)
-    prog.AddLinearCost([spec.weight], 0.0, [scale]).evaluator().set_description("torque_scale")
+    names = ["torque_scale"] if spec.num_groups == 1 else [f"torque_scale[{n}]" for n in spec.group_names]
+    scales = np.array([prog.NewContinuousVariables(1, name)[0] for name in names])
+    prog.AddBoundingBoxConstraint(0.0, spec.upper, scales)
+    prog.AddLinearCost(np.full(spec.num_groups, spec.weight), 0.0, scales).evaluator().set_description("torque_scale")
     if x0 is not None:
-        prog.SetInitialGuess(scale, min(limits.required_scale(problem.evaluator, x0)[0], spec.upper))
-    return scale
+        needs = [n[0] for n in problem.required_scales(x0)]
+        prog.SetInitialGuess(scales, np.minimum(needs, spec.upper))
+    return ScaleVariables(scales, spec)
 
 
 # -- the plain form: per-sample bindings of the path constraints, costs of x -------------------------
@@ -230,11 +249,11 @@ def _add_output_variables(prog, evaluator: GridEvaluator, x_vars, k: int, output
 
 def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueLimits,
                          efforts: list[TorqueEffort], objective_scale: float, x0: np.ndarray | None,
-                         patterns: dict, torque_scale=None) -> None:
+                         patterns: dict, scales: ScaleVariables | None = None) -> None:
     """Add u_k, their equality rows, bounds and the efforts' quadratic cost (× ``objective_scale``)
     at each of the limits' samples; start u_k at τ_k(x0)/100. Every effort coordinate must be
-    limited (its torque has a variable). With ``torque_scale`` (a decision variable s) the bounds
-    become the linear rows s·lower ≤ u_k ≤ s·upper."""
+    limited (its torque has a variable). With ``scales`` (decision variables s_g) the bounds
+    become the linear rows s_g(j)·lower_j ≤ u_k,j ≤ s_g(j)·upper_j."""
     tau = evaluator.dynamics.layout.slices["tau"]
     c2 = sum(e.weight * e.c2 for e in efforts) if efforts else np.zeros(tau.stop - tau.start)
     weights_s = evaluator.grid.weights_s
@@ -254,22 +273,24 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
         lower, upper = limits.bounds(k)
         free, zero = np.full(len(channels), np.inf), np.zeros(len(channels))
         q_diag = 2.0 * objective_scale * weights_s[k] * c2[channels - tau.start] * unit ** 2
-        bounds = (lower, upper) if torque_scale is None else (-free, free)
+        bounds = (lower, upper) if scales is None else (-free, free)
         u = _add_output_variables(prog, evaluator, x_vars, k, torques, *bounds, q_diag, x0,
                                   "joint torque", TorqueEffort.name, patterns)
-        if torque_scale is not None:                 # u − s·upper ≤ 0 ≤ u − s·lower
-            eye = np.eye(len(channels))
-            A = np.block([[eye, -upper[:, None]], [eye, -lower[:, None]]])
-            prog.AddLinearConstraint(A, np.r_[-free, zero], np.r_[zero, free], np.r_[u, [torque_scale]]
+        if scales is not None:                 # u − s_g·upper ≤ 0 ≤ u − s_g·lower
+            eye, G = np.eye(len(channels)), scales.matrix(channels, tau.start)
+            A = np.block([[eye, -upper[:, None] * G], [eye, -lower[:, None] * G]])
+            prog.AddLinearConstraint(A, np.r_[-free, zero], np.r_[zero, free], np.r_[u, scales.variables]
                                      ).evaluator().set_description("scaled joint torque limits")
 
 
 def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, efforts: list, objective_scale: float,
-                  x0: np.ndarray | None, patterns: dict, limits: bool = True) -> None:
+                  x0: np.ndarray | None, patterns: dict, limits: bool = True,
+                  scales: ScaleVariables | None = None) -> None:
     """The body's torques as variables u_k = τ_k(x)/100 N·m at every sample (``_add_output_variables``),
     the torque effort a quadratic in them, and per sample k, from x_k and the torque variables of
-    its window (no dynamics): with ``limits`` the strength limits −1 ≤ a_k ≤ 1 as rows, and the
-    activation effort's term w·|a_k|² as a cost (``constraints.actuation``, ``costs.activation``)."""
+    its window (no dynamics): with ``limits`` the strength limits −1 ≤ a_k ≤ 1 as rows (with
+    ``scales``: a_k − G s ≤ 0 ≤ a_k + G s, each DOF's limit its group's s_g), and the activation
+    effort's term w·|a_k|² as a cost (``constraints.actuation``, ``costs.activation``)."""
     channels = actuation.tau_channels
     tau = evaluator.dynamics.layout.slices["tau"]
     torque_efforts = [e for e in efforts if isinstance(e, TorqueEffort)]
@@ -287,6 +308,7 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
                                         "joint torque", TorqueEffort.name, patterns))
     weights = {k: w for e in efforts if isinstance(e, ActivationEffort) for k, w in e.terms(evaluator)}
     nb = len(channels)
+    G = None if scales is None else scales.matrix(channels, tau.start)
     for k in range(actuation.num_samples):
         window = actuation.window(k)
         columns = evaluator.sample_variables(k)
@@ -297,10 +319,13 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
             a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:].reshape(len(window), nb) * unit, jac)
             return a, (np.hstack([da_dx, da_dtau * unit]) if jac else None)
 
-        if limits:
+        if limits and scales is None:
             binding = prog.AddConstraint(_drake_function(activations), -np.ones(nb), np.ones(nb), variables,
                                          description=f"t={evaluator.grid.times_s[k]:.4f}s: joint strength")
             binding.evaluator().SetGradientSparsityPattern(_activation_pattern(actuation, k, nx, len(window)))
+        elif limits:
+            _add_scaled_strength(prog, evaluator, k, activations, variables, scales.variables, G, nx, len(window),
+                                 _activation_pattern(actuation, k, nx, len(window)))
         w = weights.get(k, 0.0)
         if w > 0.0:
             def cost(z, jac, activations=activations, w=w):
@@ -310,6 +335,30 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
             wrapped = _drake_function(cost)
             prog.AddCost(lambda z, wrapped=wrapped: wrapped(z)[0], variables,
                          description=ActivationEffort.name)
+
+
+def _add_scaled_strength(prog, evaluator: GridEvaluator, k: int, activations, variables, s, G: np.ndarray, nx: int,
+                         window_size: int, pattern: list[tuple[int, int]]) -> None:
+    """At sample k the rows a − G s ≤ 0 ≤ a + G s over (x_k, u_window, s): each DOF's activation
+    within its group's scale, |a_j| ≤ s_g(j); ``activations(z, jac)`` over (x_k, u_window),
+    ``pattern`` its declared sparsity."""
+    nb, ng = G.shape
+    ns = len(s)
+
+    def rows(z, jac):
+        a, J = activations(z[:-ns], jac)
+        Gs = G @ z[-ns:]
+        if not jac:
+            return np.r_[a - Gs, a + Gs], None
+        return np.r_[a - Gs, a + Gs], np.block([[J, -G], [J, G]])
+
+    inf = np.full(nb, np.inf)
+    binding = prog.AddConstraint(_drake_function(rows), np.r_[-inf, np.zeros(nb)], np.r_[np.zeros(nb), inf],
+                                 np.r_[variables, s], description=f"t={evaluator.grid.times_s[k]:.4f}s: scaled joint strength")
+    ncol = nx + window_size * nb
+    scale_pairs = [(j, ncol + int(np.flatnonzero(G[j])[0])) for j in range(nb)]
+    half = pattern + scale_pairs
+    binding.evaluator().SetGradientSparsityPattern(half + [(nb + i, c) for i, c in half])
 
 
 def _activation_pattern(actuation: Actuation, k: int, nx: int, window_size: int) -> list[tuple[int, int]]:

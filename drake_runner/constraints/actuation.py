@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_runner.constraints.base import Violation, excess_over_bounds
+from drake_runner.constraints.limits import GroupsOf, worst_by_group
 from drake_runner.dynamics.grid_evaluator import GridEvaluator
 
 STRENGTH_GROUP = "joint strength (measured torque limits)"
@@ -165,7 +166,17 @@ class StrengthLimits:
         return int(np.sum(np.abs(np.abs(self.actuation.activations(x)) - 1.0) <= tol))
 
     def required_scale(self, evaluator: GridEvaluator, x: np.ndarray) -> tuple[float, str, float]:
-        """The largest |a| (the strength factor the motion needs), its DOF and time."""
+        """The largest |a| (the strength factor the motion needs), its DOF and time: the one-group
+        case of ``required_scales``."""
+        return self.required_scales(evaluator, x, lambda channels: np.zeros(len(channels), dtype=int), 1)[0]
+
+    def required_scales(self, evaluator: GridEvaluator, x: np.ndarray, groups_of: GroupsOf,
+                        num_groups: int) -> list[tuple[float, str, float]]:
+        """Per group g (``groups_of(tau_channels)``: each DOF's group, −1 none): the largest |a| of
+        its DOFs (the factor s_g on their strength the motion needs), that DOF and its time (s)."""
         a = np.abs(self.actuation.activations(x))
-        k, j = np.unravel_index(int(np.argmax(a)), a.shape)
-        return float(a[k, j]), self.labels()[j], float(evaluator.grid.times_s[k])
+        groups, labels = groups_of(self.actuation.tau_channels), self.labels()
+        worst = [(0.0, "", 0.0)] * num_groups
+        for k in range(len(a)):
+            worst = worst_by_group(worst, a[k], groups, labels, float(evaluator.grid.times_s[k]))
+        return worst

@@ -3,6 +3,8 @@ bounds on the control points (exact by the B-spline convex-hull property; see ``
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from drake_runner.constraints.base import LinearGridConstraint
@@ -12,6 +14,7 @@ from drake_runner.dynamics.whole_body import SampleLayout
 
 TORQUE_SCALE_NM = 100.0  # rows are in units of 100 N·m for the solver
 TORQUE_LIMITS_GROUP = "joint torque limits"
+GroupsOf = Callable[[np.ndarray], np.ndarray]   # dynamics-vector channels → each one's group (−1: none)
 
 
 class TorqueLimits(LinearGridConstraint):
@@ -27,17 +30,36 @@ class TorqueLimits(LinearGridConstraint):
     def required_scale(self, evaluator: GridEvaluator, x: np.ndarray) -> tuple[float, str, float]:
         """The smallest factor s on every limit with s·τ_lower ≤ τ(t_k) ≤ s·τ_upper at all samples
         (the torque / limit ratio of the most loaded joint), that joint's label and its time (s);
-        inf if a torque has the sign of a zero limit."""
-        worst = (0.0, "", 0.0)
+        inf if a torque has the sign of a zero limit. The one-group case of ``required_scales``."""
+        return self.required_scales(evaluator, x, lambda channels: np.zeros(len(channels), dtype=int), 1)[0]
+
+    def required_scales(self, evaluator: GridEvaluator, x: np.ndarray, groups_of: GroupsOf,
+                        num_groups: int) -> list[tuple[float, str, float]]:
+        """Per group g: the smallest factor s_g on the limits of its torques (``groups_of(channels)``:
+        each row's group, −1 none) that x satisfies, the torque that needs it and its time (s)."""
+        worst = [(0.0, "", 0.0)] * num_groups
         for k in map(int, self.samples):
             value = self.sample_rows(evaluator, k, np.asarray(x, float)[evaluator.sample_variables(k)], False)[0]
             lo, hi = self.bounds(k)
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio = np.where(value > 0, value / hi, np.where(value < 0, value / lo, 0.0))
-            i = int(np.argmax(ratio))
-            if ratio[i] > worst[0]:
-                worst = (float(ratio[i]), self.labels(k)[i], float(evaluator.grid.times_s[k]))
+            worst = worst_by_group(worst, ratio, groups_of(self.channels[k]), self.labels(k),
+                                   float(evaluator.grid.times_s[k]))
         return worst
+
+
+def worst_by_group(worst: list[tuple[float, str, float]], ratio: np.ndarray, groups: np.ndarray, labels: list[str],
+                   time_s: float) -> list[tuple[float, str, float]]:
+    """``worst`` (per group: the largest ratio so far, its label and time) updated with one sample's
+    ``ratio`` per row (``groups``: each row's group, −1 none)."""
+    worst = list(worst)
+    for g in range(len(worst)):
+        rows = np.flatnonzero(groups == g)
+        if len(rows):
+            i = rows[int(np.argmax(ratio[rows]))]
+            if ratio[i] > worst[g][0]:
+                worst[g] = (float(ratio[i]), labels[i], time_s)
+    return worst
 
 
 def torque_limits(layout: SampleLayout, model, samples) -> TorqueLimits:

@@ -103,8 +103,20 @@ class RequiredScale(_AsJson):
     time_s: float
 
 
+@dataclass(frozen=True)
+class JointScale(_AsJson):
+    """The per-joint strength study's answer for one joint group: the motion needs the limits of the
+    group's DOFs × ``factor``; ``binding_torque`` needs all of it at ``time_s``."""
+
+    group: str
+    factor: float
+    binding_torque: str
+    time_s: float
+
+
 # fields written only when set (None: left out of summary.json)
-_OPTIONAL = ("violations", "violation_report", "case", "required_torque_scale", "ground")
+_OPTIONAL = ("violations", "violation_report", "case", "required_torque_scale", "required_joint_scales",
+             "single_scale_factor", "ground")
 
 
 @dataclass(kw_only=True)
@@ -152,6 +164,8 @@ class SolutionSummary(_AsJson):
     case: dict[str, Any] | None = None
     x: list[float]
     required_torque_scale: RequiredScale | None = None
+    required_joint_scales: list[JointScale] | None = None    # the per-joint study: one per joint group
+    single_scale_factor: float | None = None                 # and its single-scale study's factor (its cap)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -183,6 +197,8 @@ class SolutionSummary(_AsJson):
                           ("required_torque_scale", RequiredScale)):
             if values.get(key) is not None:
                 values[key] = kind(**values[key])
+        if values.get("required_joint_scales") is not None:
+            values["required_joint_scales"] = [JointScale(**j) for j in values["required_joint_scales"]]
         values["stages"] = [StageReport(**s) for s in values["stages"]]
         values["external_loads"] = [LoadRecord(**l) for l in values["external_loads"]]
         if values.get("violations") is not None:
