@@ -46,25 +46,27 @@ def solve_strength(study: GaitStudy, x0: np.ndarray | GaitSolution | None = None
 
 
 def solve_joint_strength(study: GaitStudy, groups: JointGroups | None = None,
-                         x0: np.ndarray | GaitSolution | None = None, progress: bool = True) -> GaitSolution:
+                         x0: np.ndarray | GaitSolution | None = None, progress: bool = True,
+                         capped: bool = True) -> GaitSolution:
     """The per-joint strength study: one scale s_g per joint group g (default: ``models/joint_groups.toml``)
     on the limits of its DOFs (constant limits: s_g·τ_lower ≤ τ ≤ s_g·τ_upper; measured strength:
     |a| ≤ s_g). First the single-scale study (``solve_strength``: the least s* for every limit),
-    then from its motion W·Σ s_g minimised with the case's goals, every s_g ≤ s* rounded up to 1e-4
-    (the same ``STRENGTH_WEIGHTS``): the least each group needs while none needs more than the
-    whole body does. (Σ s_g alone trades groups against each other: walking_1.2 then asks 1.17 of
-    the ankle, where s* is 0.85.)
+    then from its motion W·Σ s_g minimised with the case's goals (the same ``STRENGTH_WEIGHTS``),
+    ``capped``: every s_g ≤ s* rounded up to 1e-4 — the least each group needs while none needs
+    more than the whole body does; not ``capped``: s_g ≤ ``MAX_TORQUE_SCALE`` — the least total,
+    which may trade one group's strength for others' (walking_1.2: the ankle then needs 1.17
+    where s* is 0.85, every other group at most 0.62).
 
     Returns the motion as a solution of the case with ``model.torque_scale`` × max_g s_g rounded up
     to 1e-4 (the one factor on every limit that this motion needs, ``required_torque_scale``); its
     summary's ``required_joint_scales`` has per group s_g (the scale the motion needs of it), and
-    the DOF and time at which it binds; ``single_scale_factor`` s*. A group whose DOFs have
-    no limit in the problem (or no torque) is left out."""
+    the DOF and time at which it binds; ``single_scale_factor`` s*. A group whose DOFs have no
+    limit in the problem (or no torque) is left out."""
     groups = load_joint_groups() if groups is None else groups
     run = _Run(study, x0, progress)
     single = run.scaled_solves(JointGroups.single(), MAX_TORQUE_SCALE)
     s_star = run.needs(single, JointGroups.single())[0][0]
-    result = run.scaled_solves(groups, _rounded_up(s_star), single)
+    result = run.scaled_solves(groups, _rounded_up(s_star) if capped else MAX_TORQUE_SCALE, single)
     solution = run.solution(result, groups)
     solution.summary.single_scale_factor = s_star
     return solution

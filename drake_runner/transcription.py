@@ -17,7 +17,7 @@ Two forms, one per solver (``LIFTED_SOLVERS``):
   (thesis Eq 7.19) as bounds and the torque effort (Eq 7.17a, walking paper Eq 26) as a
   quadratic; a sum-of-squares goal that asks for it (``SampleSquaresGoal.as_variables``) gets
   v_k = r_k(x) and the cost Σ w·|v_k|² (the yaw moment, Eq 10.2d). A problem whose torque limits
-  are scaled by a variable (``PredictionProblem.limit_scale``, the strength study) gets that
+  are scaled by variables (``PredictionProblem.limit_scale``, the strength study) gets those
   variables s_g ∈ [0, upper], one per joint group g (one for all: the single-scale study), the cost
   weight·Σ s_g and the rows s_g(j)·τ_lower,j ≤ u_k,j ≤ s_g(j)·τ_upper,j; with measured strength
   the activation rows become −s_g(j) ≤ a_k,j ≤ s_g(j).

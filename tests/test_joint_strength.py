@@ -24,7 +24,7 @@ from drake_runner.model.strength import body_dof_names
 from drake_runner.problem import MAX_TORQUE_SCALE
 from drake_runner.results.solution import GaitSolution
 from drake_runner.results.summary import JointScale, SolutionSummary
-from drake_runner.strength import JOINT_TABLE, STRENGTH_WEIGHTS, solve_strength, write_joint_table
+from drake_runner.strength import JOINT_TABLE, STRENGTH_WEIGHTS, solve_joint_strength, solve_strength, write_joint_table
 from drake_runner.study import GaitStudy
 from drake_runner.transcription import transcribe
 from conftest import WALKING_1_2
@@ -283,6 +283,12 @@ def test_per_joint_refuses_to_overwrite(tmp_path, capsys):
     assert (out / "mine.txt").read_text() == "keep"
 
 
+def test_uncapped_needs_per_joint(tmp_path, capsys):
+    assert main(["strength", str(WALKING_1_2), "--uncapped", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "--uncapped: only with --per-joint" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 # -- a real study -------------------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -361,3 +367,21 @@ def test_the_motion_obeys_each_groups_scaled_limits_and_the_rest(walking_studies
     scaled = GaitStudy(load_case(WALKING_1_2).with_field("model.torque_scale",
                                                           solution.summary.required_torque_scale.torque_scale))
     assert not scaled.problem.violations(solution.x, tol=1e-4)
+
+
+@pytest.mark.slow
+def test_uncapped_groups_need_less_in_total_and_cover_their_motion(walking_studies):
+    """Without the single factor as a cap (W·Σ s_g with s_g ≤ MAX, from the single study's motion)
+    the groups need at most the capped study's total (+1 %), each reported scale is its group's
+    torque/limit ratio recomputed from the model's limits, and the motion is a converged solution."""
+    _, out, single = walking_studies
+    capped = GaitSolution.load(out).summary.required_joint_scales
+    study = GaitStudy(load_case(WALKING_1_2))
+    solution = solve_joint_strength(study, x0=single, progress=False, capped=False)
+    assert solution.converged, solution.summary.violation_report
+    groups = load_joint_groups()
+    scales = solution.summary.required_joint_scales
+    needs = _needs_from_the_model(study.model, study.problem.evaluator, solution.x, groups,
+                                  study.problem.torque_limits().samples)
+    assert [s.factor for s in scales] == pytest.approx(needs, abs=1e-6)
+    assert sum(s.factor for s in scales) <= 1.01 * sum(s.factor for s in capped)

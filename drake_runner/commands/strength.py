@@ -1,4 +1,4 @@
-"""``drake-runner strength CASE.toml [--per-joint] [--out DIR] [--force] [--warm-from DIR]``: how
+"""``drake-runner strength CASE.toml [--per-joint [--uncapped]] [--out DIR] [--force] [--warm-from DIR]``: how
 strong must the subject be? The smallest factor on every joint-torque limit at which the case has a
 solution; with ``--per-joint``, one factor per joint group (``models/joint_groups.toml``: hip, knee,
 ankle, toe, trunk, neck, shoulder, elbow, wrist; both sides each), so that an exoskeleton designer
@@ -21,7 +21,8 @@ the case with ``model.torque_scale`` × s: a warm start for ``drake-runner solve
 variable s_g (constant limits: s_g·τ_lower ≤ τ ≤ s_g·τ_upper; measured strength: |a| ≤ s_g) and
 minimises W·Σ s_g the same way, each s_g at most the single-scale study's factor s* (solved first,
 its motion the start): the least each group needs while none needs more than the whole body does
-(Σ s_g alone would trade one group's strength for another's). It prints the table (group, the scale the motion needs of it, the
+(``--uncapped``: at most ``MAX_TORQUE_SCALE``, the least total Σ s_g, which may trade one group's
+strength for others'). It prints the table (group, the scale the motion needs of it, the
 DOF and time where it binds), writes it to ``joint_strength.csv`` and ``joint_strength.md`` in the
 results directory and to ``summary.json`` as ``required_joint_scales``; the motion is recorded at
 ``torque_scale`` × the largest s_g (``required_torque_scale``), which it needs of every limit, and
@@ -44,6 +45,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--per-joint", action="store_true",
                    help="one scale per joint group of models/joint_groups.toml (hip, knee, ankle, ...) instead "
                         "of one for all; writes joint_strength.csv/.md (default out: results/<case>_joint_strength)")
+    p.add_argument("--uncapped", action="store_true",
+                   help="with --per-joint: let a group need more than the single-scale factor (the least total "
+                        "Σ s_g; one joint may then carry the others)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="results directory (default: results/<case name>_strength)")
     p.add_argument("--force", action="store_true", help="replace an existing results directory")
@@ -56,6 +60,7 @@ def add_parser(subparsers) -> None:
 
 def run(args) -> int:
     from drake_runner.case import load_case
+    from drake_runner.errors import InputError
     from drake_runner.model.joint_groups import load_joint_groups
     from drake_runner.results.solution import GaitSolution, check_target
     from drake_runner.strength import format_joint_table, solve_joint_strength, solve_strength, write_joint_table
@@ -65,6 +70,8 @@ def run(args) -> int:
     suffix = "joint_strength" if args.per_joint else "strength"
     out = Path(args.out) if args.out else Path("results") / f"{case.name}_{suffix}"
     check_target(out, args.force)
+    if args.uncapped and not args.per_joint:
+        raise InputError("--uncapped: only with --per-joint (the single-scale study has one scale)")
     groups = load_joint_groups() if args.per_joint else None
     warm = GaitSolution.load(args.warm_from) if args.warm_from else None
     what = f"one factor per joint group ({', '.join(groups.names)})" if groups else "the smallest factor"
@@ -72,7 +79,7 @@ def run(args) -> int:
           f"(torque_scale {case.torque_scale:g}) with a solution", file=sys.stderr, flush=True)
     study = GaitStudy(case)
     if groups:
-        solution = solve_joint_strength(study, groups, x0=warm, progress=not args.quiet)
+        solution = solve_joint_strength(study, groups, x0=warm, progress=not args.quiet, capped=not args.uncapped)
     else:
         solution = solve_strength(study, x0=warm, progress=not args.quiet)
     solution.save(out, force=args.force, plots=not args.no_plots)
@@ -81,7 +88,8 @@ def run(args) -> int:
         write_joint_table(out, solution.summary.required_joint_scales)
         print(f"{out}: {case.name} needs of each joint group's torque limits (× torque_scale {case.torque_scale:g}):")
         print(format_joint_table(solution.summary.required_joint_scales))
-        print(f"every group within the single-scale study's × {solution.summary.single_scale_factor:.4f}; largest: "
+        within = "every group within" if not args.uncapped else "uncapped; for comparison"
+        print(f"{within} the single-scale study's × {solution.summary.single_scale_factor:.4f}; largest: "
               f"× {need.factor:.4f} ({need.binding_torque} at t = {need.time_s:.4f} s); the motion is recorded at "
               f"torque_scale {need.torque_scale:g}, objective {solution.summary.objective:.6g} there")
     else:
