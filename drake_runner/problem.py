@@ -73,7 +73,8 @@ class PredictionProblem:
     def num_variables(self) -> int:
         return self.evaluator.num_variables
 
-    def with_limit_scale(self, weight: float, upper: float = MAX_TORQUE_SCALE, group_names: tuple[str, ...] = (ALL_JOINTS,),
+    def with_limit_scale(self, weight: float, upper: float = MAX_TORQUE_SCALE,
+                         group_names: tuple[str, ...] = (ALL_JOINTS,),
                          group_of_coordinate: tuple[int, ...] | None = None) -> "PredictionProblem":
         """This problem with every torque limit × a variable s_g ∈ [0, upper] of its group (default:
         one for all) and weight·Σ s_g in the objective (the strength study; the transcription needs
@@ -99,7 +100,8 @@ class PredictionProblem:
         time (s) (``required_scales`` of ``scaled_limits``)."""
         spec = spec or self.limit_scale or LimitScale(0.0)
         tau = self.evaluator.dynamics.layout.slices["tau"]
-        return self.scaled_limits().required_scales(self.evaluator, x, lambda channels: spec.groups_of(channels - tau.start),
+        return self.scaled_limits().required_scales(self.evaluator, x,
+                                                    lambda channels: spec.groups_of(channels - tau.start),
                                                     spec.num_groups)
 
     def relaxed(self) -> "PredictionProblem":

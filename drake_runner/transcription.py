@@ -354,7 +354,8 @@ def _add_scaled_strength(prog, evaluator: GridEvaluator, k: int, activations, va
 
     inf = np.full(nb, np.inf)
     binding = prog.AddConstraint(_drake_function(rows), np.r_[-inf, np.zeros(nb)], np.r_[np.zeros(nb), inf],
-                                 np.r_[variables, s], description=f"t={evaluator.grid.times_s[k]:.4f}s: scaled joint strength")
+                                 np.r_[variables, s],
+                                 description=f"t={evaluator.grid.times_s[k]:.4f}s: scaled joint strength")
     ncol = nx + window_size * nb
     scale_pairs = [(j, ncol + int(np.flatnonzero(G[j])[0])) for j in range(nb)]
     half = pattern + scale_pairs

@@ -110,8 +110,9 @@ class JointActuators:
 
     def scaled(self, factors: np.ndarray) -> "JointActuators":
         """These generators with every DOF's strength × ``factors`` (the per-joint strength study)."""
-        return JointActuators(_ScaledStrength(self.strength, np.asarray(factors, float)), 1.0 / self.inv_k_pos,
-                              1.0 / self.inv_k_neg, self.name)
+        with np.errstate(divide="ignore"):              # a rigid side: 1/0 = inf, its stiffness
+            k_pos, k_neg = 1.0 / self.inv_k_pos, 1.0 / self.inv_k_neg
+        return JointActuators(_ScaledStrength(self.strength, np.asarray(factors, float)), k_pos, k_neg, self.name)
 
 
 class _ScaledStrength:
