@@ -16,7 +16,8 @@ from drake_runner.study import GaitStudy
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNNING_3_0 = ROOT / "examples/cases/running_3.0.toml"
-SOLVED_FIXTURES = {"running_3_0", "running_3_0_dir"}
+RUN_3_0 = ROOT / "examples/cases/run_3.0.toml"
+SOLVED_FIXTURES = {"running_3_0", "running_3_0_dir", "run_3_0", "walking_1_2_dir"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -41,6 +42,14 @@ def running_3_0_dir(running_3_0, tmp_path_factory) -> Path:
     """That solution saved as a results directory (tests that write into it work on a copy)."""
     _, solution = running_3_0
     return solution.save(tmp_path_factory.mktemp("solved") / "running_3.0")
+
+
+@pytest.fixture(scope="session")
+def run_3_0():
+    """(study, solution) of examples/cases/run_3.0.toml — the README's prediction of a person
+    (measured strength, activation effort, constraints at the output samples) — from a cold start."""
+    study = GaitStudy(load_case(RUN_3_0))
+    return study, study.solve(progress=False)
 
 
 WALKING_1_2 = ROOT / "examples/cases/walking_1.2.toml"

@@ -104,6 +104,16 @@ def test_table_scores_and_writes(tmp_path):
     assert {r["measure"] for r in rows} == {r.measure for r in table.rows}
 
 
+def test_prescribed_timing_is_listed_but_not_scored():
+    """Step length, cadence, contact time … are the case's inputs while its timing is prescribed."""
+    table = validation_table(synthetic_view())
+    prescribed = {r.measure for r in table.rows if r.prescribed}
+    assert {"step_length_m", "cadence_steps_per_min", "contact_time_s", "duty_factor"} <= prescribed
+    assert not prescribed & {r.measure for r in table.compared}
+    assert "peak_vertical_grf_bw" in {r.measure for r in table.compared}
+    assert "| step_length_m | m |" in table.markdown() and "| prescribed |" in table.markdown()
+
+
 def test_validate_command_writes_the_table_and_refuses_to_overwrite(tmp_path, capsys):
     from drake_runner.case import case_from_dict
     from drake_runner.study import GaitStudy

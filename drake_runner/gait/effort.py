@@ -11,13 +11,16 @@ from drake_runner.costs.effort import TorqueEffort
 from drake_runner.errors import FieldError
 from drake_runner.gait.spec import GaitContext
 
-EFFORTS = ("torque_squared", "normalized", "activation")
+EFFORTS = ("auto", "torque_squared", "normalized", "activation")
 
 
-def effort_goal(ctx: GaitContext, effort: str, weight: float):
+def effort_goal(ctx: GaitContext, effort: str, weight: float, seed_effort: str):
     """The goal of ``effort`` (one of ``EFFORTS``) × ``weight``: "torque_squared" Σ τ² over the body
     joints, "normalized" Σ (τ/τ_limit)² with τ_limit = max(|lower|, |upper|) of the model's limits,
-    "activation" Σ a² (needs a measured ``[model] strength``)."""
+    "activation" Σ a² (needs a measured ``[model] strength``); "auto": "activation" with measured
+    strength, else the gait's seed's effort ``seed_effort``."""
+    if effort == "auto":
+        effort = "activation" if ctx.actuation is not None else seed_effort
     if effort == "activation":
         if ctx.actuation is None:
             raise FieldError("effort", effort, "needs measured joint strength: [model] strength = "

@@ -80,7 +80,7 @@ class RunningSettings:
     clearance_m: float = number(1e-3, lo=0.0, hi=0.1, unit="m")    # ε of thesis Eq 7.24
     flight_wrench_tolerance_bw: float = number(0.05, lo=0.0, hi=1.0)   # |ground wrench| in flight between knots
     contact_sag_m: float = number(2e-3, lo=0.0, hi=0.02, unit="m")  # contacting points may dip this far between knots
-    effort: str = choice("torque_squared", choices=EFFORTS)        # Σ τ² (Eq 7.17a) or Σ a² (muscle-tendon activation)
+    effort: str = choice("auto", choices=EFFORTS)    # auto: Σ a² (activation) with measured strength, else Σ τ² (Eq 7.17a)
     stance: str = choice("flat", choices=tuple(STANCES))           # the stance foot's contact sequence
     foot_flat_fraction: float = number(1.0 / 3.0, lo=0.0, hi=1.0, lo_open=True, hi_open=True)   # of support
     heel_off_fraction: float = number(2.0 / 3.0, lo=0.0, hi=1.0, lo_open=True, hi_open=True)    # of support
@@ -188,7 +188,7 @@ def _widening(path: RunningPath, travel_m: float) -> dict[str, float]:
 def _running_goals(settings: RunningSettings, timing: RunningTiming):
     def goals(ctx: GaitContext) -> list:
         model = ctx.model
-        out = [effort_goal(ctx, settings.effort, settings.torque_weight),
+        out = [effort_goal(ctx, settings.effort, settings.torque_weight, "torque_squared"),
                StrikeImpulse(ctx.schedule.strike_samples, settings.impact_fraction * timing.support_time_s,
                              settings.impulse_weight)]
         if settings.yaw_weight > 0:   # over the support, each toe-off included (M_z → 0 there)

@@ -59,7 +59,7 @@ class WalkingSettings:
     friction_coefficient: float = number(0.8, lo=0.0, hi=2.0, lo_open=True)
     clearance_m: float = number(1e-3, lo=0.0, hi=0.1, unit="m")         # swing-foot points above ground
     contact_band_m: float = number(2e-3, lo=0.0, hi=0.02, unit="m")     # held coordinates between knots
-    effort: str = choice("normalized", choices=EFFORTS)   # Eq 26 (τ/τ_limit)², or Σ a² (muscle-tendon activation)
+    effort: str = choice("auto", choices=EFFORTS)   # auto: Σ a² (activation) with measured strength, else Eq 26 (τ/τ_limit)²
     torque_weight: float = number(1.0, lo=0.0)
     knee_target_deg: float = number(60.0, lo=0.0, hi=120.0, unit="deg")     # Eq 34
     knee_half_width_deg: float = number(5.0, lo=0.0, hi=30.0, unit="deg")
@@ -124,7 +124,7 @@ def limb_points() -> list[TrackedPoint]:
 def _normalised_effort(settings: WalkingSettings):
     """Eq 26 (torques normalised by their limits) or the activation effort (``settings.effort``)."""
     def goals(ctx: GaitContext) -> list:
-        return [effort_goal(ctx, settings.effort, settings.torque_weight)]
+        return [effort_goal(ctx, settings.effort, settings.torque_weight, "normalized")]
     return goals
 
 

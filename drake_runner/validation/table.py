@@ -1,5 +1,9 @@
 """A prediction beside published human gait: one row per measure (predicted value, the pooled
-published mean ± SD near the predicted speed, z-score, inside ±2 SD?), written as Markdown and CSV."""
+published mean ± SD near the predicted speed, z-score, inside ±2 SD?), written as Markdown and CSV.
+
+The timing measures (step time and length, cadence, contact and flight time, duty factor, double
+support) are inputs while the case prescribes its timing: they are listed, marked "prescribed", and
+left out of the score, which counts predictions only."""
 
 from __future__ import annotations
 
@@ -12,6 +16,9 @@ from drake_runner.validation.measures import MEASURES, StrideView, measure_all
 from drake_runner.validation.reference import Reference, references_at
 
 INSIDE_SD = 2.0
+# Set by the case's timing, not predicted (until the timing is free, issue 18).
+PRESCRIBED_BY_TIMING = frozenset({"contact_time_s", "flight_time_s", "step_time_s", "cadence_steps_per_min",
+                                  "step_length_m", "duty_factor", "double_support_fraction"})
 
 
 @dataclass(frozen=True)
@@ -20,6 +27,7 @@ class ValidationRow:
     unit: str
     predicted: float
     reference: Reference | None
+    prescribed: bool = False             # an input of the case (its timing), not a prediction
 
     @property
     def z(self) -> float:
@@ -41,25 +49,26 @@ class ValidationTable:
 
     @property
     def compared(self) -> list[ValidationRow]:
-        return [r for r in self.rows if r.inside is not None]
+        """The predicted measures with a published reference (the score's rows)."""
+        return [r for r in self.rows if r.inside is not None and not r.prescribed]
 
     @property
     def num_inside(self) -> int:
         return sum(bool(r.inside) for r in self.compared)
 
     def score(self) -> str:
-        return f"{self.num_inside} of {len(self.compared)} measures within ±{INSIDE_SD:g} SD"
+        return f"{self.num_inside} of {len(self.compared)} predicted measures within ±{INSIDE_SD:g} SD"
 
     def markdown(self) -> str:
         lines = [f"# Validation against published human {self.gait} near {self.speed_mps:g} m/s", "",
                  f"{self.score()} of the pooled published mean (studies within the speed window; "
-                 "z = (predicted − mean)/SD).", "",
+                 "z = (predicted − mean)/SD; \"prescribed\": set by the case's timing, not scored).", "",
                  "| measure | unit | predicted | published mean ± SD | z | inside ±2 SD | studies (n) |",
                  "|---|---|---|---|---|---|---|"]
         for r in self.rows:
             ref = r.reference
             published = "—" if ref is None else f"{ref.mean:.3g} ± {ref.sd:.2g}"
-            verdict = {None: "—", True: "yes", False: "**no**"}[r.inside]
+            verdict = "prescribed" if r.prescribed else {None: "—", True: "yes", False: "**no**"}[r.inside]
             studies = "—" if ref is None else f"{len(ref.studies)} ({ref.n})"
             z = "—" if math.isnan(r.z) else f"{r.z:+.2f}"
             lines.append(f"| {r.measure} | {r.unit} | {r.predicted:.3g} | {published} | {z} | {verdict} | {studies} |")
@@ -72,18 +81,20 @@ class ValidationTable:
         with open(path, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["measure", "unit", "predicted", "published_mean", "published_sd", "n_subjects",
-                        "n_studies", "z", "inside_2sd"])
+                        "n_studies", "z", "inside_2sd", "prescribed"])
             for r in self.rows:
                 ref = r.reference
                 w.writerow([r.measure, r.unit, f"{r.predicted:.6g}",
                             "" if ref is None else f"{ref.mean:.6g}", "" if ref is None else f"{ref.sd:.6g}",
                             "" if ref is None else ref.n, "" if ref is None else len(ref.studies),
-                            "" if math.isnan(r.z) else f"{r.z:.4f}", "" if r.inside is None else int(r.inside)])
+                            "" if math.isnan(r.z) else f"{r.z:.4f}", "" if r.inside is None else int(r.inside),
+                            int(r.prescribed)])
         return path
 
 
 def validation_table(view: StrideView, references: dict[str, Reference] | None = None) -> ValidationTable:
     """Every measure of the view beside its pooled reference (``references_at`` the view's speed)."""
     references = references_at(view.motion, view.speed_mps) if references is None else references
-    rows = tuple(ValidationRow(k, MEASURES[k][0], v, references.get(k)) for k, v in measure_all(view).items())
+    rows = tuple(ValidationRow(k, MEASURES[k][0], v, references.get(k), k in PRESCRIBED_BY_TIMING)
+                 for k, v in measure_all(view).items())
     return ValidationTable(view.motion, view.speed_mps, rows)
