@@ -1,0 +1,64 @@
+"""The README's prediction of a person — ``examples/cases/run_3.0.toml``: measured strength behind
+tendons, the activation effort, heel-to-toe stance — solved from a cold start (``run_3_0`` in
+tests/conftest.py), checked against the laws it claims and against published runners.
+
+The validation check reads the published values from ``models/validation/running.toml`` through
+``validate_solution`` (nothing copied here) and asserts a stated subset of the measures, those this
+prediction matches (docs/human_likeness.md has the full table and why the others stay outside).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drake_runner.constants import GRAVITY_M_S2
+from drake_runner.results.output_checks import output_checks
+from drake_runner.results.physics_checks import impulse_balance, newton_residual_N
+from drake_runner.validation.write import validate_solution
+
+pytestmark = pytest.mark.slow   # a real cold start (tests/conftest.py)
+
+# The measures this prediction must keep within ±2 SD of the pooled published mean.
+VALIDATED = ("peak_braking_grf_bw", "peak_mediolateral_grf_bw", "swing_knee_flexion_peak_deg",
+             "hip_flexion_peak_deg", "hip_extension_peak_deg", "peak_knee_extension_moment_Nm_kg",
+             "trunk_lean_deg", "com_vertical_excursion_m")
+
+
+def test_converged_from_cold_start_at_measured_strength(run_3_0):
+    study, solution = run_3_0
+    assert solution.converged, solution.summary.violations
+    assert study.model.actuators is not None and study.case.strength == "measured"
+    assert [s.stage for s in solution.summary.stages][-2:] == ["relaxed", "optimal"]
+
+
+def test_stride_obeys_newton_and_the_impulse_balance(run_3_0):
+    study, sol = run_3_0
+    weight_N = study.model.total_mass_kg * GRAVITY_M_S2
+    ib = impulse_balance(sol.t_s, sol.grf_N, weight_N)
+    assert abs(ib.vertical - 1.0) < 0.01 and abs(ib.forward) < 0.01 and abs(ib.lateral) < 0.01
+    residual = newton_residual_N(sol.t_s, sol.com_m, sol.grf_N, study.model.total_mass_kg, np.zeros(3))
+    T = sol.step_time_s
+    away = np.min(np.abs(sol.t_s[1:-1, None] - np.array([0.0, T, 2 * T])[None, :]), axis=1) > 0.01
+    assert residual[away].max() < 0.05 * weight_N
+
+
+def test_pushing_ground_friction_and_strength_at_every_output_sample(run_3_0):
+    """Exact where the formulation imposes them at the grid; at the 250 Hz output samples between
+    the grid's the ground still only pushes and stays in the friction cone. The flight wrench, the
+    ZMP and the strength between grid samples are reported (docs/human_likeness.md) and bounded
+    here by what the grid's interpolation gives."""
+    study, solution = run_3_0
+    checks = output_checks(study, solution)
+    assert checks.pull_bw <= 1e-3 and checks.friction_excess_bw <= 1e-3
+    assert checks.flight_wrench_bw < 0.15
+    assert checks.strength_excess < 0.25
+
+
+def test_published_runners_on_the_stated_measures(run_3_0):
+    _, solution = run_3_0
+    table = validate_solution(solution)
+    rows = {r.measure: r for r in table.rows}
+    outside = {m: round(rows[m].z, 2) for m in VALIDATED if not rows[m].inside}
+    assert not outside, f"outside ±2 SD: {outside}"
+    assert all(rows[m].reference is not None and len(rows[m].reference.studies) >= 1 for m in VALIDATED)
