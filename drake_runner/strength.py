@@ -54,8 +54,8 @@ def solve_joint_strength(study: GaitStudy, groups: JointGroups | None = None,
     then from its motion W·Σ s_g minimised with the case's goals (the same ``STRENGTH_WEIGHTS``),
     ``capped``: every s_g ≤ s* rounded up to 1e-4 — the least each group needs while none needs
     more than the whole body does; not ``capped``: s_g ≤ ``MAX_TORQUE_SCALE`` — the least total,
-    which may trade one group's strength for others' (walking_1.2: the ankle then needs 1.17
-    where s* is 0.85, every other group at most 0.62).
+    which may trade one group's strength for others' (walking_1.2: the ankle then needs 1.27
+    where s* is 0.85, every other group at most 0.57; docs/results.md).
 
     Returns the motion as a solution of the case with ``model.torque_scale`` × max_g s_g rounded up
     to 1e-4 (the one factor on every limit that this motion needs, ``required_torque_scale``); its

@@ -1,5 +1,5 @@
-"""``drake-runner strength CASE.toml [--per-joint [--uncapped]] [--out DIR] [--force] [--warm-from DIR]``: how
-strong must the subject be? The smallest factor on every joint-torque limit at which the case has a
+"""``drake-runner strength CASE.toml [--per-joint [--uncapped]] [--out DIR] [--force] [--warm-from DIR]``:
+how strong must the subject be? The smallest factor on every joint-torque limit at which the case has a
 solution; with ``--per-joint``, one factor per joint group (``models/joint_groups.toml``: hip, knee,
 ankle, toe, trunk, neck, shoulder, elbow, wrist; both sides each), so that an exoskeleton designer
 sees what the task asks of each joint.
@@ -22,7 +22,8 @@ variable s_g (constant limits: s_g·τ_lower ≤ τ ≤ s_g·τ_upper; measured 
 minimises W·Σ s_g the same way, each s_g at most the single-scale study's factor s* (solved first,
 its motion the start): the least each group needs while none needs more than the whole body does
 (``--uncapped``: at most ``MAX_TORQUE_SCALE``, the least total Σ s_g, which may trade one group's
-strength for others'). It prints the table (group, the scale the motion needs of it, the
+strength for others'). Its results directory defaults to ``results/<case name>_joint_strength``.
+It prints the table (group, the scale the motion needs of it, the
 DOF and time where it binds), writes it to ``joint_strength.csv`` and ``joint_strength.md`` in the
 results directory and to ``summary.json`` as ``required_joint_scales``; the motion is recorded at
 ``torque_scale`` × the largest s_g (``required_torque_scale``), which it needs of every limit, and
