@@ -23,6 +23,8 @@ name = "tiny"
 speed_mps = 3.0
 num_control_points = 7
 points_per_interval = 0
+[model]
+strength = "thesis"     # the solver mechanics under test (SNOPT warm starts, two stages)
 [solver]
 stages = []
 '''

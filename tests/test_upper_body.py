@@ -44,6 +44,7 @@ freeze_set = "upper_body"
 arm_leg_coupling = true
 yaw_weight = 1e8
 [model]
+strength = "thesis"
 limit_set = "upper_body"
 torque_scale = 0.05
 [solver]
