@@ -68,6 +68,7 @@ from drake_runner.dynamics.grid_evaluator import DERIVATIVES
 from drake_runner.model.human import STRENGTH_SETS
 
 REFERENCE_STATURE_M = 1.77
+MAX_NAME_LENGTH = 100       # a case's name is its results directory's default name
 
 
 @dataclass(frozen=True)
@@ -229,6 +230,15 @@ class _Checker:
             self.fail(name, value, f"allowed values are {', '.join(repr(c) for c in choices)}")
         return value
 
+    def file_name(self, name, value) -> str:
+        """A name that becomes a file or directory name (results/<name>): one path component."""
+        value = self.string(name, value)
+        if (not value or len(value) > MAX_NAME_LENGTH or value.startswith(".") or value != value.strip()
+                or any(ch in value for ch in '/\\:\0') or not value.isprintable()):
+            self.fail(name, value, f"must be a file name of 1 to {MAX_NAME_LENGTH} printable characters, "
+                                   "without '/', '\\' or ':', not starting with '.', no leading or trailing space")
+        return value
+
     def vector3(self, name, value, unit: str) -> tuple[float, float, float]:
         if (not isinstance(value, list) or len(value) != 3
                 or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in value)
@@ -251,7 +261,10 @@ def load_case(path: str | Path) -> GaitCase:
     """Read and validate a running case file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a text case file (byte {error.start} is not UTF-8); a case file is "
+                         "TOML text") from None
     except OSError as error:
         raise InputError(f"{path}: cannot read the case file ({error.strerror})") from None
     try:
@@ -273,7 +286,7 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
     except FieldError as error:
         raise error.located(source) from None
     motion = entry.name
-    name = c.string("name", data.get("name", motion))
+    name = c.file_name("name", data.get("name", motion))
     description = c.string("description", data.get("description", ""))
     model_data = load_model_data()
 

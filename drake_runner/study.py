@@ -91,6 +91,9 @@ class GaitStudy:
         previous = GaitStudy.of(solution) if solution.has_case else None
         path = previous.gait.path if previous is not None else RunningPath()
         x = solution.x
+        if previous is not None and len(x) != previous.problem.num_variables:
+            raise InputError(f"warm start from {solution.summary.name}: its summary.json x has {len(x)} values, "
+                             f"the problem of its case {previous.problem.num_variables} (a damaged file? solve again)")
         same = (len(x) == ev.num_variables
                 and solution.summary.num_control_points == ev.num_control_points
                 and solution.summary.active_coordinates == [self.model.position_names[i] for i in ev.active]

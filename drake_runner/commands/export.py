@@ -18,11 +18,11 @@ target and renamed into place (an interrupted export leaves no half-written file
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from drake_runner.errors import InputError
 from drake_runner.results.exports import check_file_target, write_html, write_mot
+from drake_runner.results.playback import check_replay_options
 
 
 def add_parser(subparsers) -> None:
@@ -49,10 +49,7 @@ def run(args) -> int:
 
     if args.html is None and args.mot is None and args.opensim is None and args.c3d is None:
         raise InputError("export: give --html FILE and/or --mot FILE, --opensim DIR, --c3d FILE")
-    if args.strides < 1:
-        raise InputError(f"--strides {args.strides}: must be an integer ≥ 1")
-    if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
-        raise InputError(f"--time-scale {args.time_scale}: must be a finite number > 0")
+    check_replay_options(args.strides, args.time_scale, "--strides", "--time-scale")
     files = [Path(p) for p in (args.html, args.mot, args.c3d) if p is not None]
     targets = files + ([Path(args.opensim)] if args.opensim is not None else [])
     if len({t.absolute() for t in targets}) < len(targets):

@@ -12,6 +12,9 @@ import math
 import time
 
 
+PORT_RANGE = (1024, 65535)     # unprivileged TCP ports
+
+
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("play", help="play a results directory in Meshcat (browser), looping")
     p.add_argument("dir", metavar="DIR", help="results directory (from drake-runner solve)")
@@ -21,7 +24,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--seconds", type=float, default=None, metavar="N",
                    help="keep serving N seconds, then exit (default: until Ctrl-C)")
     p.add_argument("--port", type=int, default=None, metavar="P",
-                   help="Meshcat port (default: first free from 7000)")
+                   help="Meshcat port, 1024..65535 or 0 for any free one (default: first free from 7000)")
     p.set_defaults(run=run)
 
 
@@ -29,15 +32,21 @@ def run(args) -> int:
     from pydrake.geometry import Meshcat
 
     from drake_runner.errors import InputError
-    from drake_runner.results.playback import record_playback
+    from drake_runner.results.playback import check_replay_options, record_playback
     from drake_runner.results.solution import GaitSolution
 
-    if args.strides < 1:
-        raise InputError(f"--strides {args.strides}: must be an integer ≥ 1")
-    if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
-        raise InputError(f"--time-scale {args.time_scale}: must be a finite number > 0")
+    check_replay_options(args.strides, args.time_scale, "--strides", "--time-scale")
+    if args.port is not None and args.port != 0 and not PORT_RANGE[0] <= args.port <= PORT_RANGE[1]:
+        raise InputError(f"--port {args.port}: allowed {PORT_RANGE[0]} ≤ port ≤ {PORT_RANGE[1]}, or 0 for any free "
+                         "port (default: the first free port from 7000)")
+    if args.seconds is not None and not (args.seconds >= 0 and math.isfinite(args.seconds)):
+        raise InputError(f"--seconds {args.seconds}: must be a finite number ≥ 0")
     solution = GaitSolution.load(args.dir)
-    meshcat = Meshcat(args.port) if args.port is not None else Meshcat()
+    try:
+        meshcat = Meshcat(args.port) if args.port is not None else Meshcat()
+    except RuntimeError as error:
+        raise InputError(f"--port {args.port}: Meshcat cannot listen there ({_first_line(error)}); "
+                         "choose another port or leave --port out") from None
     recording = record_playback(solution, meshcat, strides=args.strides, time_scale=args.time_scale)
     s = solution.summary
     status = "converged" if s.converged else "NOT CONVERGED"
@@ -52,3 +61,7 @@ def run(args) -> int:
         while True:
             time.sleep(1.0)
     return 0
+
+
+def _first_line(error: Exception) -> str:
+    return str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__

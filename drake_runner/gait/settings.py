@@ -23,6 +23,10 @@ from typing import Any
 from drake_runner.errors import FieldError, InputError
 
 KINDS = ("number", "integer", "flag", "choice", "freeze_set")
+# Bounds on a problem's size: the example cases use 6-12 control points per DOF and 2-3 grid points
+# per interval; beyond these the problem no longer fits a workstation's memory or a day's solve.
+MAX_CONTROL_POINTS = 40
+MAX_POINTS_PER_INTERVAL = 10
 
 
 @dataclass(frozen=True)
@@ -62,8 +66,9 @@ class FieldCheck:
         if self.kind == "integer":
             if isinstance(value, bool) or not isinstance(value, int):
                 raise FieldError(name, value, "must be an integer")
-            if value < self.lo:
-                raise FieldError(name, value, f"allowed integer ≥ {self.lo:g}")
+            if not self.lo <= value <= self.hi:
+                raise FieldError(name, value, f"allowed integer {self.lo:g} ≤ {name} ≤ {self.hi:g}"
+                                 if self.hi < math.inf else f"allowed integer ≥ {self.lo:g}")
             return int(value)
         if self.kind == "flag":
             if not isinstance(value, bool):
@@ -87,8 +92,9 @@ def number(default=MISSING, *, lo: float = -math.inf, hi: float = math.inf, lo_o
     return _field(default, FieldCheck("number", lo, hi, lo_open, hi_open, unit, allow_inf))
 
 
-def integer(default=MISSING, *, minimum: int):
-    return _field(default, FieldCheck("integer", lo=minimum))
+def integer(default=MISSING, *, minimum: int, maximum: float = math.inf):
+    """An integer field in [minimum, maximum] (a size: the bound keeps the problem within memory)."""
+    return _field(default, FieldCheck("integer", lo=minimum, hi=maximum))
 
 
 def flag(default=MISSING):

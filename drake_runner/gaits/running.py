@@ -40,7 +40,8 @@ from drake_runner.gait.effort import EFFORTS, effort_goal
 from drake_runner.gait.footprint import Footprint
 from drake_runner.gait.path import RunningPath
 from drake_runner.gait.running_timing import RunningTiming, running_timing
-from drake_runner.gait.settings import choice, flag, freeze_set, integer, number
+from drake_runner.gait.settings import (MAX_CONTROL_POINTS, MAX_POINTS_PER_INTERVAL, choice, flag, freeze_set,
+                                        integer, number)
 from drake_runner.gait.spec import (ContactPolicy, Discretization, EndStateMap, FootState, GaitContext, GaitSpec,
                                     Phase, TemplateSpec)
 from drake_runner.gait.template import running_leg_pattern_deg
@@ -88,8 +89,8 @@ class RunningSettings:
     impulse_weight: float = number(0.5, lo=0.0)
     impact_fraction: float = number(0.1, lo=0.0, hi=1.0, lo_open=True)   # Δt of Eq 7.16 / support time
     no_slip: str = choice("strike", choices=("strike", "all"))     # zero contact velocity at the strike (Eq 7.30) or every knot
-    num_control_points: int = integer(12, minimum=7)                # per DOF and step (one cubic span per phase)
-    points_per_interval: int = integer(2, minimum=0)
+    num_control_points: int = integer(12, minimum=7, maximum=MAX_CONTROL_POINTS)                # per DOF and step (one cubic span per phase)
+    points_per_interval: int = integer(2, minimum=0, maximum=MAX_POINTS_PER_INTERVAL)
     sample_at_output: bool = flag(False)                           # constraints at every 250 Hz output sample too
     freeze_set: str = freeze_set("running")
     objective_scale: float = number(1e-4, lo=0.0, lo_open=True)

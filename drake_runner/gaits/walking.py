@@ -39,7 +39,8 @@ from drake_runner.dynamics.whole_body import SharedSupport, TrackedPoint
 from drake_runner.gaits import Gait
 from drake_runner.gait.footprint import Footprint, convex_hull_ccw
 from drake_runner.gait.effort import EFFORTS, effort_goal
-from drake_runner.gait.settings import choice, flag, freeze_set, integer, number
+from drake_runner.gait.settings import (MAX_CONTROL_POINTS, MAX_POINTS_PER_INTERVAL, choice, flag, freeze_set,
+                                        integer, number)
 from drake_runner.gait.spec import (ContactPolicy, Discretization, EndStateMap, FootState, GaitContext, GaitSpec,
                                     Phase, TemplateSpec)
 from drake_runner.gait.template import walking_leg_pattern_deg
@@ -67,8 +68,8 @@ class WalkingSettings:
     hip_radius_m: float = number(0.06, lo=0.0, hi=0.3, unit="m")
     arm_leg_coupling: bool = flag(True)                                  # Eq 31
     periodic_accelerations: bool = flag(False)   # q̈(T) = mirror(q̈(0)) too: GRF and ZMP continuous across heel strike
-    num_control_points: int = integer(6, minimum=6)                      # per DOF (the paper's); one cubic span per phase
-    points_per_interval: int = integer(3, minimum=0)
+    num_control_points: int = integer(6, minimum=6, maximum=MAX_CONTROL_POINTS)                      # per DOF (the paper's); one cubic span per phase
+    points_per_interval: int = integer(3, minimum=0, maximum=MAX_POINTS_PER_INTERVAL)
     sample_at_output: bool = flag(False)                                 # constraints at every 250 Hz output sample too
     freeze_set: str = freeze_set("walking")
     objective_scale: float = number(1.0, lo=0.0, lo_open=True)

@@ -29,13 +29,13 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from drake_runner.errors import InputError
+from drake_runner.files import temp_file_beside
 from drake_runner.results.exports import check_file_target
 from drake_runner.interop.loads import StrideLoads, stride_loads, study_of
 from drake_runner.interop.markers import load_markers, marker_positions
@@ -180,8 +180,7 @@ def write_c3d(solution, path: str | Path, *, force: bool = False) -> Path:
     path = Path(path)
     check_file_target(path, force)
     c3d = c3d_object(solution)
-    path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", suffix=".c3d", dir=path.absolute().parent)
+    fd, tmp = temp_file_beside(path, suffix=".c3d")
     os.close(fd)
     try:
         c3d.write(tmp)

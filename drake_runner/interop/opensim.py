@@ -32,7 +32,6 @@ from __future__ import annotations
 import math
 import os
 import shutil
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +41,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import BodyIndex, PrismaticJoint, RevoluteJoint
 
 from drake_runner.errors import InputError
+from drake_runner.files import check_writable, temp_dir_beside
 from drake_runner.results.exports import mot_text
 from drake_runner.interop.loads import StrideLoads, stride_loads, study_of
 from drake_runner.interop.markers import Marker, load_markers
@@ -348,7 +348,7 @@ def check_directory_target(path: Path, force: bool) -> None:
     """Refuse an existing ``path`` unless ``force``; even then only a directory holding nothing but
     these exports and OpenSim's outputs of them (or nothing) is replaced."""
     if not path.exists() and not path.is_symlink():
-        return
+        return check_writable(path)
     if not force:
         raise InputError(f"{path}: already exists; choose another directory or pass --force to replace it")
     if not path.is_dir() or path.is_symlink():
@@ -357,6 +357,7 @@ def check_directory_target(path: Path, force: bool) -> None:
     if others:
         raise InputError(f"{path}: holds other files ({', '.join(others[:3])}); refusing to replace it even "
                          "with --force")
+    check_writable(path)
 
 
 def opensim_files(solution) -> dict[str, str]:
@@ -380,14 +381,12 @@ def write_opensim(solution, directory: str | Path, *, force: bool = False) -> Pa
     target = Path(directory)
     check_directory_target(target, force)
     files = opensim_files(solution)
-    parent = target.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=parent))
+    tmp = temp_dir_beside(target)
     try:
         for file_name, text in files.items():
             (tmp / file_name).write_text(text, encoding="utf-8")
         if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
+            old = temp_dir_beside(target, "old")
             os.rename(target, old / "previous")
             os.rename(tmp, target)
             shutil.rmtree(old, ignore_errors=True)

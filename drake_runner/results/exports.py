@@ -4,11 +4,11 @@ and never replace an existing file unless asked."""
 
 from __future__ import annotations
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 import numpy as np
 from drake_runner.errors import InputError
+from drake_runner.files import check_writable, temp_file_beside
 
 TRANSLATIONS = ("base_x", "base_y", "base_z")     # metres in the .mot; every other coordinate is an angle
 
@@ -19,12 +19,12 @@ def check_file_target(path: Path, force: bool) -> None:
         raise InputError(f"{path}: is a directory; give a file name")
     if path.exists() and not force:
         raise InputError(f"{path}: already exists; choose another file or pass --force to replace it")
+    check_writable(path)
 
 
 def write_text_atomically(path: Path, text: str) -> None:
     """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
-    path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", dir=path.absolute().parent)
+    fd, tmp = temp_file_beside(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)

@@ -139,6 +139,22 @@ def footprints(solution, model, plant_context, strides: int) -> list[tuple[str, 
     return marks
 
 
+MAX_STRIDES = 50                          # a replay's length (frames ∝ strides / time scale) stays bounded
+TIME_SCALE_RANGE = (0.01, 100.0)
+
+
+def check_replay_options(strides, time_scale, strides_name: str = "strides =",
+                         time_scale_name: str = "time scale =") -> None:
+    """Refuse a replay's ``strides`` outside 1 … ``MAX_STRIDES`` or ``time_scale`` outside
+    ``TIME_SCALE_RANGE`` (named in the message as ``strides_name`` / ``time_scale_name``)."""
+    if isinstance(strides, bool) or int(strides) != strides or not 1 <= strides <= MAX_STRIDES:
+        raise InputError(f"{strides_name} {strides!r}: allowed integer 1 ≤ strides ≤ {MAX_STRIDES}")
+    lo, hi = TIME_SCALE_RANGE
+    if not lo <= time_scale <= hi:
+        raise InputError(f"{time_scale_name} {time_scale!r}: allowed {lo:g} ≤ time scale ≤ {hi:g} "
+                         "(1 real time, 0.25 four times slower)")
+
+
 def record_playback(solution, meshcat=None, *, model=None, strides: int = 3, time_scale: float = 1.0,
                     frames_per_second: float = 60.0, grf_scale_m_per_bw: float = 1.0,
                     camera: bool = True) -> PlaybackRecording:
@@ -150,10 +166,7 @@ def record_playback(solution, meshcat=None, *, model=None, strides: int = 3, tim
     from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatAnimation, MeshcatCone, Rgba, Sphere
     from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-    if int(strides) != strides or strides < 1:
-        raise InputError(f"strides = {strides!r}: must be an integer ≥ 1")
-    if not (time_scale > 0 and math.isfinite(time_scale)):
-        raise InputError(f"time scale = {time_scale!r}: must be a finite number > 0")
+    check_replay_options(strides, time_scale)
     if not (frames_per_second > 0 and math.isfinite(frames_per_second)):
         raise InputError(f"frames per second = {frames_per_second!r}: must be > 0")
     strides = int(strides)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_runner.files import check_writable
 from drake_runner.results.exports import check_file_target, write_text_atomically
 from drake_runner.results.physics_checks import impulse_balance
 from drake_runner.results.solution import PLOT_FILES, GaitSolution
@@ -38,6 +39,8 @@ def write_report(directory: str | Path, out: str | Path | None = None, force: bo
     out = Path(out) if out is not None else directory / REPORT_FILE
     check_file_target(out, force)
     solution = GaitSolution.load(directory)
+    if not all((directory / "plots" / name).is_file() for name in PLOT_FILES):
+        check_writable(directory / "plots" / PLOT_FILES[0])      # the missing plots are written there
     written = solution.save_plots(directory / "plots", only_missing=True)
     write_text_atomically(out, report_markdown(solution, directory, out))
     return ReportFiles(out, written)

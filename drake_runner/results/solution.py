@@ -30,7 +30,6 @@ import dataclasses
 import json
 import os
 import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +39,7 @@ import numpy as np
 from drake_runner.constants import GRAVITY_M_S2, OUTPUT_RATE_HZ
 from drake_runner.dynamics.whole_body import SharedSupport
 from drake_runner.errors import InputError
+from drake_runner.files import check_writable, temp_dir_beside
 from drake_runner.gait.spec import MotionSamples
 from drake_runner.ground import GroundPlane
 from drake_runner.motion.grid import output_times
@@ -178,9 +178,7 @@ class GaitSolution:
         only replaces an empty directory or a previous results directory)."""
         target = Path(directory)
         check_target(target, force)
-        parent = target.absolute().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=parent))
+        tmp = temp_dir_beside(target)
         try:
             _write_trajectory(tmp / "trajectory.csv", self.columns(), self.table())
             if plots:
@@ -188,7 +186,7 @@ class GaitSolution:
             with open(tmp / "summary.json", "w") as f:       # last: a complete dir has a summary
                 json.dump(self.summary.to_dict(), f, indent=1, allow_nan=False)
             if target.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
+                old = temp_dir_beside(target, "old")
                 os.rename(target, old / "previous")
                 os.rename(tmp, target)
                 shutil.rmtree(old, ignore_errors=True)
@@ -201,29 +199,33 @@ class GaitSolution:
 
     @classmethod
     def load(cls, directory: str | Path) -> "GaitSolution":
+        """Read a results directory; anything damaged or missing is an ``InputError`` naming the file."""
         directory = Path(directory)
         summary_path, csv_path = directory / "summary.json", directory / "trajectory.csv"
         for p in (summary_path, csv_path):
             if not p.is_file():
                 raise InputError(f"{directory}: not a results directory (no {p.name})")
-        summary = SolutionSummary.from_dict(json.loads(summary_path.read_text()), str(summary_path))
-        with open(csv_path) as f:
-            header = f.readline().strip().split(",")
-        data = np.loadtxt(csv_path, delimiter=",", skiprows=1, ndmin=2)
-        if data.shape[1] != len(header) or header[0] != "t_s":
-            raise InputError(f"{csv_path}: {data.shape[1]} columns but {len(header)} names in the header")
+        summary = SolutionSummary.from_dict(_read_json(summary_path), str(summary_path))
+        header, data = _read_trajectory(csv_path)
         tau_cols = [i for i, h in enumerate(header) if h.startswith("tau_") and h.endswith("_Nm")]
-        first_tau = tau_cols[0]
-        position_names = header[1:first_tau]
         col = {h: i for i, h in enumerate(header)}
         missing = [n for n in GRF_COLUMNS + ZMP_COLUMNS + COM_COLUMNS + FOOT_GRF_COLUMNS if n not in col]
-        if missing:
-            raise InputError(f"{csv_path}: missing columns {', '.join(missing)} (written by an older "
-                             "drake-runner? solve the case again)")
+        if missing or not tau_cols:
+            raise InputError(f"{csv_path}: missing columns {', '.join(missing or ['tau_*_Nm'])} (written by an "
+                             "older drake-runner? solve the case again)")
+        first_tau = tau_cols[0]
+        position_names = header[1:first_tau]
+        tau_joint_names = [header[i][4:-3] for i in tau_cols]
+        if tau_joint_names != position_names[NUM_BASE:] or len(col) != len(header):
+            raise InputError(f"{csv_path}: the header's tau_*_Nm columns must name its coordinates after the "
+                             f"{NUM_BASE} base ones, each column once (a damaged file? solve the case again)")
         pick = lambda names: data[:, [col[n] for n in names]]
+        defined = np.delete(data, [col[n] for n in ZMP_COLUMNS], axis=1)     # the ZMP is NaN in flight
+        if not np.isfinite(defined).all() or not np.all(np.diff(data[:, 0]) > 0):
+            raise InputError(f"{csv_path}: t_s must increase and every column but the ZMP's be finite numbers")
         return cls(t_s=data[:, 0].copy(), q=data[:, 1:first_tau].copy(), tau=data[:, tau_cols].copy(),
                    grf_N=pick(GRF_COLUMNS), zmp_m=pick(ZMP_COLUMNS), com_m=pick(COM_COLUMNS),
-                   position_names=position_names, tau_joint_names=[header[i][4:-3] for i in tau_cols],
+                   position_names=position_names, tau_joint_names=tau_joint_names,
                    summary=summary, grf_feet_N=pick(FOOT_GRF_COLUMNS))
 
     # -- plots ----------------------------------------------------------------------------------
@@ -335,7 +337,7 @@ def check_target(target: Path, force: bool) -> None:
     or a previous results directory (one holding summary.json) may be replaced."""
     target = Path(target)
     if not target.exists() and not target.is_symlink():
-        return
+        return check_writable(target)
     if not force:
         raise InputError(f"{target}: already exists; choose another --out or pass --force to replace it")
     if not target.is_dir() or target.is_symlink():
@@ -343,6 +345,7 @@ def check_target(target: Path, force: bool) -> None:
     if any(target.iterdir()) and not (target / "summary.json").is_file():
         raise InputError(f"{target}: exists and is not a drake-runner results directory (no summary.json); "
                          "refusing to replace it even with --force")
+    check_writable(target)
 
 
 def _foot_shares(supports, shares: np.ndarray) -> np.ndarray:
@@ -357,6 +360,59 @@ def _foot_shares(supports, shares: np.ndarray) -> np.ndarray:
         for body, share in zip(bodies, shares[k]):
             out[k, "rl".index(body[0])] += share
     return out
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not UTF-8 text (byte {error.start}); a damaged file? solve the case again") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot be read ({error.strerror})") from None
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(_read_text(path))
+    except json.JSONDecodeError as error:
+        raise InputError(f"{path}: not valid JSON ({error.msg}, line {error.lineno} column {error.colno})") from None
+
+
+MIN_SAMPLES = 2
+
+
+def _read_trajectory(path: Path) -> tuple[list[str], np.ndarray]:
+    """(header names, samples × columns) of a trajectory.csv: a "t_s,..." header and at least
+    ``MIN_SAMPLES`` rows of as many numbers."""
+    lines = _read_text(path).splitlines()
+    header = lines[0].strip().split(",") if lines else []
+    if not header or header[0] != "t_s":
+        raise InputError(f"{path}: not a drake-runner trajectory (the first line must be the header t_s,...)")
+    rows = [line for line in lines[1:] if line.strip()]
+    if len(rows) < MIN_SAMPLES:
+        raise InputError(f"{path}: {len(rows)} sample row(s) under the header; a trajectory has at least "
+                         f"{MIN_SAMPLES} (truncated? solve the case again)")
+    cells = [row.split(",") for row in rows]
+    for number, row in enumerate(cells, start=2):
+        if len(row) != len(header):
+            raise InputError(f"{path}: line {number} has {len(row)} values, the header names {len(header)} "
+                             "columns (truncated? solve the case again)")
+    data = np.empty((len(cells), len(header)))
+    for k, row in enumerate(cells):
+        try:
+            data[k] = [float(c) for c in row]
+        except ValueError:
+            value = next(c for c in row if not _is_number(c))
+            raise InputError(f"{path}: line {k + 2}: {value.strip()!r} is not a number") from None
+    return header, data
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _write_trajectory(path: Path, columns: list[str], table: np.ndarray) -> None:

@@ -10,6 +10,7 @@ for scripts and notebooks written against the file; keys that are not fields (se
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -172,19 +173,74 @@ class SolutionSummary(_AsJson):
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "summary.json") -> "SolutionSummary":
-        """The summary of a summary.json object (older files may lack the newer optional fields)."""
-        names = {f.name: f for f in dataclasses.fields(cls)} 
+        """The summary of a summary.json object (older files may lack the newer optional fields);
+        a value of the wrong JSON type is an ``InputError`` naming the key."""
+        if not isinstance(data, dict):
+            raise InputError(f"{source}: must be a JSON object (a drake-runner solution's summary), "
+                             f"not {_short(data)}")
+        names = {f.name: f for f in dataclasses.fields(cls)}
         missing = [f.name for f in names.values()
                    if f.name not in data and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
         if missing:
-            raise InputError(f"{source}: missing {', '.join(missing)} (written by an older drake-runner? solve again)")
+            listed = ", ".join(missing[:MISSING_SHOWN]) + (f" and {len(missing) - MISSING_SHOWN} more"
+                                                           if len(missing) > MISSING_SHOWN else "")
+            raise InputError(f"{source}: missing {listed} (written by an older drake-runner? solve again)")
         values = {k: v for k, v in data.items() if k in names and k != "extra"}
-        for key, kind in (("peak_grf_N", GrfPeaks), ("peak_grf_bw", GrfPeaks), ("trunk_lean_deg", AngleRange),
-                          ("required_torque_scale", RequiredScale)):
+        for key, value in values.items():
+            _check_json_type(source, key, value, names[key].type)
+        try:
+            for key, kind in (("peak_grf_N", GrfPeaks), ("peak_grf_bw", GrfPeaks), ("trunk_lean_deg", AngleRange),
+                              ("required_torque_scale", RequiredScale)):
+                if values.get(key) is not None:
+                    values[key] = kind(**values[key])
+            key = "stages"
+            values[key] = [StageReport(**s) for s in values[key]]
+            key = "external_loads"
+            values[key] = [LoadRecord(**l) for l in values[key]]
+            key = "violations"
             if values.get(key) is not None:
-                values[key] = kind(**values[key])
-        values["stages"] = [StageReport(**s) for s in values["stages"]]
-        values["external_loads"] = [LoadRecord(**l) for l in values["external_loads"]]
-        if values.get("violations") is not None:
-            values["violations"] = [Violation(**v) for v in values["violations"]]
+                values[key] = [Violation(**v) for v in values[key]]
+        except TypeError:
+            raise InputError(f"{source}: {key} does not have the fields a drake-runner summary writes "
+                             "(a damaged file? solve again)") from None
         return cls(**values, extra={k: v for k, v in data.items() if k not in names})
+
+
+MISSING_SHOWN = 4
+
+
+def _is_number(value) -> bool:
+    """A finite JSON number (``json_ready`` writes a non-finite one as null)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+# what the annotations of SolutionSummary's fields accept in JSON, and how a message says it
+# ("float | None": that or null); a record type (GrfPeaks, StageReport, ...) is an object
+_JSON_KINDS = {
+    "float": (_is_number, "a finite number"),
+    "int": (lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer"),
+    "bool": (lambda v: isinstance(v, bool), "true or false"),
+    "str": (lambda v: isinstance(v, str), "a string"),
+    "list[float]": (lambda v: isinstance(v, list) and all(map(_is_number, v)), "a list of finite numbers"),
+    "list[str]": (lambda v: isinstance(v, list) and all(isinstance(e, str) for e in v), "a list of strings"),
+    "dict[str, float]": (lambda v: isinstance(v, dict) and all(map(_is_number, v.values())),
+                         "an object of numbers"),
+    "dict[str, int]": (lambda v: isinstance(v, dict) and all(isinstance(e, int) for e in v.values()),
+                       "an object of integers"),
+}
+_RECORDS = (lambda v: isinstance(v, list) and all(isinstance(e, dict) for e in v), "a list of objects")
+_OBJECT = (lambda v: isinstance(v, dict), "an object")
+
+
+def _check_json_type(source: str, key: str, value, annotation: str) -> None:
+    kind, optional = annotation.removesuffix(" | None"), annotation.endswith(" | None")
+    if value is None and optional:
+        return
+    accepts, wanted = _JSON_KINDS.get(kind) or (_RECORDS if kind.startswith("list[") else _OBJECT)
+    if not accepts(value):
+        raise InputError(f"{source}: {key} = {_short(value)}: must be {wanted}{' or null' if optional else ''}")
+
+
+def _short(value) -> str:
+    text = json.dumps(value) if not isinstance(value, str) else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."

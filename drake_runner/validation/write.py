@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from drake_runner.errors import InputError
+from drake_runner.files import check_writable
 from drake_runner.results.figures import save_png
 from drake_runner.validation.curves import curve_overlays
 from drake_runner.validation.measures import stride_view
@@ -37,6 +38,7 @@ def write_validation(solution, out_dir: Path, force: bool = False, model=None) -
     existing = [p for p in targets if p.exists()]
     if existing and not force:
         raise InputError(f"{existing[0]}: already exists; choose another --out or pass --force to replace it")
+    check_writable(targets[0])
     out_dir.mkdir(parents=True, exist_ok=True)
     targets[0].write_text(table.markdown())
     table.write_csv(targets[1])
