@@ -61,6 +61,7 @@ class SolveOptions:
     verbose: bool = True
     extra: tuple[tuple[str, object], ...] = ()   # raw solver options, e.g. (("Hessian full memory", 1),)
     derivatives: str = DEFAULT_DERIVATIVES   # the dynamics' Jacobians: "autodiff" (Drake) or "analytic" (Pinocchio)
+    label: str = ""                  # the stages' name in progress and reports (e.g. "kinematic warm-up"); default their kind
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -112,9 +113,19 @@ class SolveResult:
         return sum(s.evaluations for s in self.stages)
 
 
+def stage_tag(stage: str, solver: str) -> str:
+    """How progress names a stage: its own name and the solver that runs it, "[optimal · IPOPT]"."""
+    return f"[{stage} · {solver.upper()}]"
+
+
 class _Progress:
-    def __init__(self, problem: PredictionProblem, stage: str, options: SolveOptions):
-        self.problem, self.stage, self.options = problem, stage, options
+    """A line at most every ``progress_period_s``: the stage and its solver, the evaluation count
+    (pydrake exposes neither solver's iteration count while it runs: IPOPT's and SNOPT's logs are
+    written only at the end), objective, worst violation and elapsed time; with a time limit, the
+    time left to it (no ETA otherwise: a nonlinear solve's remaining work is not known)."""
+
+    def __init__(self, problem: PredictionProblem, stage: str, options: SolveOptions, kind: str):
+        self.problem, self.stage, self.options, self.kind = problem, stage, options, kind
         self.t0 = time.perf_counter()
         self.last = -np.inf
 
@@ -125,10 +136,13 @@ class _Progress:
         self.last = now
         v = self.problem.violations(x, tol=0.0)
         worst = f"{v[0].amount:.2e} ({v[0].group}: {v[0].label})" if v else "0"
-        obj = sum(self.problem.objective_terms(x).values()) if self.stage != "feasible" else 0.0
-        print(f"  [{self.stage}] eval {self.problem.evaluator.num_evaluations:5d}  "
-              f"objective {obj:12.5g}{self.problem.progress_note(x)}  max violation {worst}  {now - self.t0:6.1f} s",
-              file=sys.stderr, flush=True)
+        obj = sum(self.problem.objective_terms(x).values()) if self.kind != "feasible" else 0.0
+        elapsed = now - self.t0
+        limit = self.options.time_limit_s
+        left = f", ≤ {limit - elapsed:.0f} s to its time limit" if math.isfinite(limit) else ""
+        print(f"  {stage_tag(self.stage, self.options.solver)} evaluation {self.problem.evaluator.num_evaluations:5d}  "
+              f"objective {obj:12.5g}{self.problem.progress_note(x)}  max violation {worst}  "
+              f"elapsed {elapsed:6.1f} s{left}", file=sys.stderr, flush=True)
 
 
 def _configure(options: SolveOptions, log_path: str):
@@ -213,7 +227,8 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
             raise InputError("stage 'relaxed' relaxes measured strength limits: this problem has none")
         problem = problem.relaxed()
     prog, xvars = transcribe(problem, options.solver, with_goals=(stage != "feasible"), x0=result.x)
-    prog.AddVisualizationCallback(_Progress(problem, stage, options), xvars)
+    name = options.label or stage
+    prog.AddVisualizationCallback(_Progress(problem, name, options, stage), xvars)
     fd, log_path = tempfile.mkstemp(suffix=f".{options.solver}.log")
     os.close(fd)
     solver, opts = _configure(options, log_path)
@@ -233,7 +248,7 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
               if options.solver == "snopt"
               else f"IPOPT status {details.status} ({IPOPT_STATUS.get(details.status, 'unknown')})")
     violations = problem.violations(x, tol=options.feasibility_tolerance * 10)
-    report = StageReport(stage, options.solver, bool(out.is_success()), status,
+    report = StageReport(name, options.solver, bool(out.is_success()), status,
                          iterations,
                          evaluator.num_evaluations - evals0, wall,
                          sum(problem.objective_terms(x).values()),
@@ -241,7 +256,7 @@ def _run_stage(problem: PredictionProblem, result: SolveResult, stage: str, opti
                          evaluator.dynamics_time_s - dyn0)
     result.stages.append(report)
     if options.verbose:
-        print(f"  [{stage}] {status}: success={report.success} iterations={report.iterations} "
+        print(f"  {stage_tag(name, options.solver)} {status}: success={report.success} iterations={report.iterations} "
               f"evaluations={report.evaluations} wall={wall:.1f} s (dynamics {report.dynamics_time_s:.1f} s) "
               f"objective={report.objective:.6g} "
               f"max violation={report.max_violation:.2e}", file=sys.stderr, flush=True)

@@ -74,11 +74,8 @@ class GaitStudy:
         q_reference = self.gait.template(ev.grid.times_s)
         problem = self.gait.kinematic_problem(q_reference[:, ev.active])
         options = SolveOptions(solver="snopt", stages=("optimal",), verbose=progress,
-                               derivatives=self.case.solver.derivatives)
-        result = solve(problem, self.initial_guess(), options)
-        for stage in result.stages:
-            stage.stage = "kinematic warm-up"
-        return result
+                               derivatives=self.case.solver.derivatives, label="kinematic warm-up")
+        return solve(problem, self.initial_guess(), options)
 
     def warm_start_from(self, solution: GaitSolution) -> np.ndarray:
         """Control points from a previous solution: its x as is when it solved the same spline
