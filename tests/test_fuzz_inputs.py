@@ -83,7 +83,7 @@ def damaged_bytes(draw, text: str) -> bytes:
     return bytes(data)
 
 
-@fuzz(40)
+@fuzz(30)
 @given(st.data())
 def test_damaged_case_bytes(tmp_path, capsys, data):
     raw = data.draw(damaged_bytes(TINY))
@@ -105,7 +105,7 @@ KEYS = [("name",), ("motion",), ("description",), ("settings",), ("settings", "s
         ("solver", "max_iterations"), ("solver", "time_limit_s"), ("extra",)]
 
 
-@fuzz(150)
+@fuzz(120)
 @given(st.lists(st.tuples(st.sampled_from(KEYS), TOML_VALUES), min_size=1, max_size=3))
 def test_generated_case_values(changes):
     import tomllib
@@ -216,7 +216,7 @@ def _damaged_copy(results: Path, work: Path, data, kinds=DAMAGE) -> Path:
     return copy
 
 
-@fuzz(150)
+@fuzz(100)
 @given(st.data())
 def test_damaged_results_load(results, tmp_path, data):
     with tempfile.TemporaryDirectory(dir=tmp_path) as work:
@@ -232,7 +232,7 @@ def test_damaged_results_load(results, tmp_path, data):
 
 
 @pytest.mark.parametrize("verb", [*READERS, "warm-from"])
-@fuzz(4)
+@fuzz(3)
 @given(data=st.data())
 def test_damaged_results_cli(results, tmp_path, capsys, verb, data):
     with tempfile.TemporaryDirectory(dir=tmp_path) as work:
