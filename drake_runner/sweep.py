@@ -37,6 +37,7 @@ from drake_runner.errors import InputError
 from drake_runner.results.exports import check_file_target, write_text_atomically
 from drake_runner.case import GaitCase, case_from_dict
 from drake_runner.results.solution import GaitSolution, check_target
+from drake_runner.signals import raise_terminated
 from drake_runner.results.summary import SolutionSummary
 from drake_runner.results.tables import case_row, csv_text, markdown_table
 
@@ -378,5 +379,7 @@ class _Workers:
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the sweep's process, which stops them and saves nothing half-done."""
+    """Workers leave Ctrl-C to the sweep's process, which stops them (SIGTERM) and saves nothing
+    half-done; SIGTERM raises in a worker, so that its solver's log is removed on the way out."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, raise_terminated)

@@ -111,3 +111,28 @@ def test_notebooks_extra_installs_jupyter():
     extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
     assert any(req.startswith("jupyter") for req in extras["notebooks"])
     assert any(req.startswith("ipykernel") for req in extras["notebooks"])
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_sweep_and_its_workers_leave_no_logs(tmp_path):
+    """SIGTERM to a sweep while both workers are inside IPOPT (their logs exist): the workers are
+    stopped, remove their logs on the way out, and no results are written."""
+    import time
+
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY.replace("stages = []", 'stages = ["optimal"]'))
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "drake_runner.cli", "sweep", str(case), "--param",
+                             "speed_mps=3.0,3.1", "--out", str(out), "--jobs", "2"], cwd=ROOT,
+                            stderr=subprocess.PIPE, text=True, env={**os.environ, "TMPDIR": str(temp)})
+    deadline = time.monotonic() + 120
+    while len(list(temp.glob("tmp*.ipopt.log"))) < 2:
+        assert time.monotonic() < deadline and proc.poll() is None, "the workers never reached IPOPT"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 143
+    assert proc.stderr.read().endswith("drake-runner: terminated\n")
+    assert list(temp.iterdir()) == []
+    assert not out.exists() or not any(p for p in out.rglob("summary.json"))
