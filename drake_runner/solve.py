@@ -2,9 +2,8 @@
 
 SNOPT by default, IPOPT selectable, both from the drake wheel; each stage solves the problem's
 transcription for its solver (``drake_runner.transcription``: IPOPT's with goals has the joint torques
-and goal residuals as variables). Progress (stage,
-evaluation count, objective, worst violation, elapsed) is printed at most once per
-``progress_period_s``.
+and goal residuals as variables). Progress (stage and solver, evaluation count, objective, worst
+violation, elapsed) is printed at most once per ``progress_period_s``.
 """
 
 from __future__ import annotations

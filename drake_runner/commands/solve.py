@@ -6,8 +6,8 @@ starts from a previous results directory instead (``GaitStudy.solve(x0=...)``: S
 or IPOPT with ``--warm-solver ipopt``).
 The solver prints its progress (stage, evaluations, objective, worst violation, elapsed) to stderr.
 The results directory (default ``results/<case name>``) is checked *before* solving (an existing one
-is refused without ``--force``) and written atomically after it (``GaitSolution.save``); Ctrl-C
-during the solve leaves nothing behind.
+is refused without ``--force``, one that cannot be written too) and written atomically after it
+(``GaitSolution.save``); Ctrl-C or SIGTERM during the solve leaves nothing behind.
 
 Not converged: the directory is still written (its trajectory is a useful warm start and shows
 what went wrong) but its ``summary.json`` says ``"converged": false`` and carries the violations;

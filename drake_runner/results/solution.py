@@ -55,6 +55,7 @@ ZMP_COLUMNS = ("zmp_x_m", "zmp_y_m")
 COM_COLUMNS = ("com_x_m", "com_y_m", "com_z_m")
 SPINE_BENDS = ("spine1_bend", "spine2_bend", "spine3_bend", "spine4_bend")
 FOOT_GRF_COLUMNS = tuple(f"grf_{side}_{axis}_N" for side in "rl" for axis in "xyz")
+MIN_SAMPLES = 2       # rows a loadable trajectory.csv has at least
 PLOT_FILES = ("knee_torque.png", "grf.png", "stick_figure.png", "joint_torques.png", "gait_determinants.png",
               "zmp_path.png")
 
@@ -376,9 +377,6 @@ def _read_json(path: Path):
         return json.loads(_read_text(path))
     except json.JSONDecodeError as error:
         raise InputError(f"{path}: not valid JSON ({error.msg}, line {error.lineno} column {error.colno})") from None
-
-
-MIN_SAMPLES = 2
 
 
 def _read_trajectory(path: Path) -> tuple[list[str], np.ndarray]:

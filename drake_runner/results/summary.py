@@ -104,6 +104,7 @@ class RequiredScale(_AsJson):
     time_s: float
 
 
+MISSING_SHOWN = 4     # missing keys named in the message (then "and N more")
 # fields written only when set (None: left out of summary.json)
 _OPTIONAL = ("violations", "violation_report", "case", "required_torque_scale", "ground")
 
@@ -204,9 +205,6 @@ class SolutionSummary(_AsJson):
             raise InputError(f"{source}: {key} does not have the fields a drake-runner summary writes "
                              "(a damaged file? solve again)") from None
         return cls(**values, extra={k: v for k, v in data.items() if k not in names})
-
-
-MISSING_SHOWN = 4
 
 
 def _is_number(value) -> bool:
