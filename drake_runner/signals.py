@@ -26,11 +26,6 @@ def _raise(signum, frame):
     raise kind
 
 
-def raise_terminated(signum, frame):
-    """A SIGTERM handler for worker processes: raise ``Terminated`` where the worker is."""
-    raise Terminated
-
-
 @contextmanager
 def interruptible():
     """Within the block SIGINT raises ``KeyboardInterrupt`` and SIGTERM ``Terminated`` (main thread

@@ -37,7 +37,7 @@ from drake_runner.errors import InputError
 from drake_runner.results.exports import check_file_target, write_text_atomically
 from drake_runner.case import GaitCase, case_from_dict
 from drake_runner.results.solution import GaitSolution, check_target
-from drake_runner.signals import raise_terminated
+from drake_runner.signals import Terminated
 from drake_runner.results.summary import SolutionSummary
 from drake_runner.results.tables import case_row, csv_text, markdown_table
 
@@ -188,7 +188,15 @@ def solve_case(case_data: dict, source: str, x0: GaitSolution | None, warm_solve
     return the solution without its model (so it pickles)."""
     from drake_runner.study import GaitStudy
 
-    solution = GaitStudy(case_from_dict(case_data, source)).solve(x0=x0, progress=False, warm_solver=warm_solver)
+    _worker["solving"] = True
+    try:
+        solution = GaitStudy(case_from_dict(case_data, source)).solve(x0=x0, progress=False, warm_solver=warm_solver)
+    except BaseException:    # also SNOPT's RuntimeError around the Terminated of _stop_worker
+        if _worker["stopping"]:      # stopped by the sweep: the solve has cleaned up, now go
+            os._exit(EXIT_TERMINATED)
+        raise
+    finally:
+        _worker["solving"] = False
     return dataclasses.replace(solution, model=None)
 
 
@@ -379,7 +387,20 @@ class _Workers:
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the sweep's process, which stops them (SIGTERM) and saves nothing
-    half-done; SIGTERM raises in a worker, so that its solver's log is removed on the way out."""
+    """Workers leave Ctrl-C to the sweep's process, which stops them (SIGTERM, ``_stop_worker``)
+    and saves nothing half-done."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, raise_terminated)
+    signal.signal(signal.SIGTERM, _stop_worker)
+
+
+_worker = {"solving": False, "stopping": False}     # this worker process: inside solve_case; SIGTERM received
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
+
+def _stop_worker(signum, frame) -> None:
+    """SIGTERM in a worker: inside a solve, unwind it (its solver log is removed) and exit from
+    ``solve_case``; otherwise exit at once."""
+    _worker["stopping"] = True
+    if _worker["solving"]:
+        raise Terminated
+    os._exit(EXIT_TERMINATED)
