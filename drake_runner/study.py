@@ -74,11 +74,8 @@ class GaitStudy:
         q_reference = self.gait.template(ev.grid.times_s)
         problem = self.gait.kinematic_problem(q_reference[:, ev.active])
         options = SolveOptions(solver="snopt", stages=("optimal",), verbose=progress,
-                               derivatives=self.case.solver.derivatives)
-        result = solve(problem, self.initial_guess(), options)
-        for stage in result.stages:
-            stage.stage = "kinematic warm-up"
-        return result
+                               derivatives=self.case.solver.derivatives, label="kinematic warm-up")
+        return solve(problem, self.initial_guess(), options)
 
     def warm_start_from(self, solution: GaitSolution) -> np.ndarray:
         """Control points from a previous solution: its x as is when it solved the same spline
@@ -91,6 +88,9 @@ class GaitStudy:
         previous = GaitStudy.of(solution) if solution.has_case else None
         path = previous.gait.path if previous is not None else RunningPath()
         x = solution.x
+        if previous is not None and len(x) != previous.problem.num_variables:
+            raise InputError(f"warm start from {solution.summary.name}: its summary.json x has {len(x)} values, "
+                             f"the problem of its case {previous.problem.num_variables} (a damaged file? solve again)")
         same = (len(x) == ev.num_variables
                 and solution.summary.num_control_points == ev.num_control_points
                 and solution.summary.active_coordinates == [self.model.position_names[i] for i in ev.active]
