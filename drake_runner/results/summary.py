@@ -104,9 +104,21 @@ class RequiredScale(_AsJson):
     time_s: float
 
 
+@dataclass(frozen=True)
+class JointScale(_AsJson):
+    """The per-joint strength study's answer for one joint group: the motion needs the limits of the
+    group's DOFs × ``factor``; ``binding_torque`` needs all of it at ``time_s``."""
+
+    group: str
+    factor: float
+    binding_torque: str
+    time_s: float
+
+
 MISSING_SHOWN = 4     # missing keys named in the message (then "and N more")
 # fields written only when set (None: left out of summary.json)
-_OPTIONAL = ("violations", "violation_report", "case", "required_torque_scale", "ground")
+_OPTIONAL = ("violations", "violation_report", "case", "required_torque_scale", "required_joint_scales",
+             "single_scale_factor", "ground")
 
 
 @dataclass(kw_only=True)
@@ -154,6 +166,8 @@ class SolutionSummary(_AsJson):
     case: dict[str, Any] | None = None
     x: list[float]
     required_torque_scale: RequiredScale | None = None
+    required_joint_scales: list[JointScale] | None = None    # the per-joint study: one per joint group
+    single_scale_factor: float | None = None                 # and its single-scale study's factor (its cap)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -194,6 +208,9 @@ class SolutionSummary(_AsJson):
                               ("required_torque_scale", RequiredScale)):
                 if values.get(key) is not None:
                     values[key] = kind(**values[key])
+            key = "required_joint_scales"
+            if values.get(key) is not None:
+                values[key] = [JointScale(**j) for j in values[key]]
             key = "stages"
             values[key] = [StageReport(**s) for s in values[key]]
             key = "external_loads"
