@@ -49,8 +49,11 @@ BAD = [
      "settings.speed_mps = 7.0: allowed 0 < speed_mps ≤ 6.67 m/s with the step length of Eq 7.1 (it holds up "
      "to 400 m/min); give step_length_m and flight_time_s to run faster"),
     ("speed too high for Eq 7.3", GOOD.replace("speed_mps = 3.0", "speed_mps = 6.0\nstep_length_m = 1.0"),
-     "settings.speed_mps = 6.0: gives 360.0 steps/min: Eq 7.3 (the flight time) is defined up to 320 steps/min; "
-     "give flight_time_s"),
+     "settings.step_length_m = 1.0: gives 360.0 steps/min at 6 m/s: Eq 7.3 (the flight time) is defined up to "
+     "320 steps/min; give flight_time_s"),
+    ("a short step is blamed on the step", GOOD.replace("speed_mps = 3.0", "speed_mps = 3.0\nstep_length_m = 0.2"),
+     "settings.step_length_m = 0.2: gives 900.0 steps/min at 3 m/s: Eq 7.3 (the flight time) is defined up to "
+     "320 steps/min; give flight_time_s"),
     ("speed as string", GOOD.replace("speed_mps = 3.0", 'speed_mps = "3 m/s"'),
      "settings.speed_mps = '3 m/s': must be a number (m/s)"),
     ("speed without flight", GOOD.replace("speed_mps = 3.0", "speed_mps = 0.1"),

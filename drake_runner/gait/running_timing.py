@@ -86,8 +86,11 @@ def running_timing(speed_mps: float, body_height_m: float, level: float = 0.001,
     try:
         t_flight = flight_time_s(60.0 / t_step, level2)
     except FieldError as error:
-        raise FieldError("speed_mps", speed_mps, f"gives {error.value} steps/min: Eq 7.3 (the flight time) "
-                         "is defined up to 320 steps/min; give flight_time_s") from None
+        # the cadence comes from the step length when it is given, from the speed otherwise
+        field, value = (("speed_mps", speed_mps) if step_length_override_m is None
+                        else ("step_length_m", step_length_override_m))
+        raise FieldError(field, value, f"gives {error.value} steps/min at {speed_mps:g} m/s: Eq 7.3 (the flight "
+                         "time) is defined up to 320 steps/min; give flight_time_s") from None
     if not 0.0 < t_flight < t_step:
         raise FieldError("speed_mps", speed_mps, f"gives flight time {t_flight:.4f} s outside (0, step time "
                          f"{t_step:.4f} s) by Eq 7.3; running needs a flight phase (or give flight_time_s)")
