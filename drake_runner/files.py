@@ -8,7 +8,10 @@ results directory renamed from one would stay private to its owner, so both are 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from drake_runner.errors import InputError
@@ -45,6 +48,42 @@ def temp_dir_beside(target: Path, kind: str = "partial") -> Path:
     path = Path(tempfile.mkdtemp(prefix=f".{Path(target).name}.{kind}-", dir=parent))
     os.chmod(path, 0o777 & ~umask())
     return path
+
+
+@contextmanager
+def directory_replaced_when_complete(target: Path) -> Iterator[Path]:
+    """Yield a hidden directory beside ``target`` to write into; when the block ends normally it
+    replaces ``target`` (an existing one is moved aside first, then removed), otherwise it is
+    removed and ``target`` is left as it was."""
+    target = Path(target)
+    tmp = temp_dir_beside(target)
+    try:
+        yield tmp
+        if target.exists():
+            old = temp_dir_beside(target, "old")
+            os.rename(target, old / "previous")
+            os.rename(tmp, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+@contextmanager
+def file_replaced_when_complete(target: Path, suffix: str = "") -> Iterator[str]:
+    """Yield the path of a hidden file beside ``target`` to write; when the block ends normally it
+    replaces ``target``, otherwise it is removed and ``target`` is left as it was."""
+    fd, tmp = temp_file_beside(target, suffix)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 def temp_file_beside(target: Path, suffix: str = "") -> tuple[int, str]:

@@ -28,14 +28,13 @@ The file is written to a temporary file beside FILE and renamed into place.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from drake_runner.errors import InputError
-from drake_runner.files import temp_file_beside
+from drake_runner.files import file_replaced_when_complete
 from drake_runner.results.exports import check_file_target
 from drake_runner.interop.loads import StrideLoads, stride_loads, study_of
 from drake_runner.interop.markers import load_markers, marker_positions
@@ -180,13 +179,6 @@ def write_c3d(solution, path: str | Path, *, force: bool = False) -> Path:
     path = Path(path)
     check_file_target(path, force)
     c3d = c3d_object(solution)
-    fd, tmp = temp_file_beside(path, suffix=".c3d")
-    os.close(fd)
-    try:
+    with file_replaced_when_complete(path, suffix=".c3d") as tmp:
         c3d.write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path

@@ -30,8 +30,6 @@ No OpenSim installation is needed to write the files (plain XML and text).
 from __future__ import annotations
 
 import math
-import os
-import shutil
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,7 +39,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import BodyIndex, PrismaticJoint, RevoluteJoint
 
 from drake_runner.errors import InputError
-from drake_runner.files import check_writable, temp_dir_beside
+from drake_runner.files import check_writable, directory_replaced_when_complete
 from drake_runner.results.exports import mot_text
 from drake_runner.interop.loads import StrideLoads, stride_loads, study_of
 from drake_runner.interop.markers import Marker, load_markers
@@ -381,18 +379,7 @@ def write_opensim(solution, directory: str | Path, *, force: bool = False) -> Pa
     target = Path(directory)
     check_directory_target(target, force)
     files = opensim_files(solution)
-    tmp = temp_dir_beside(target)
-    try:
+    with directory_replaced_when_complete(target) as tmp:
         for file_name, text in files.items():
             (tmp / file_name).write_text(text, encoding="utf-8")
-        if target.exists():
-            old = temp_dir_beside(target, "old")
-            os.rename(target, old / "previous")
-            os.rename(tmp, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return target

@@ -3,12 +3,11 @@ accepts) and a self-contained HTML replay of the Meshcat recording. Files are wr
 and never replace an existing file unless asked."""
 
 from __future__ import annotations
-import os
 from dataclasses import dataclass
 from pathlib import Path
 import numpy as np
 from drake_runner.errors import InputError
-from drake_runner.files import check_writable, temp_file_beside
+from drake_runner.files import check_writable, file_replaced_when_complete
 
 TRANSLATIONS = ("base_x", "base_y", "base_z")     # metres in the .mot; every other coordinate is an angle
 
@@ -24,15 +23,8 @@ def check_file_target(path: Path, force: bool) -> None:
 
 def write_text_atomically(path: Path, text: str) -> None:
     """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
-    fd, tmp = temp_file_beside(path)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with file_replaced_when_complete(path) as tmp:
+        Path(tmp).write_text(text, encoding="utf-8")
 
 
 # -- OpenSim .mot ---------------------------------------------------------------------------------

@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,7 +37,7 @@ import numpy as np
 from drake_runner.constants import GRAVITY_M_S2, OUTPUT_RATE_HZ
 from drake_runner.dynamics.whole_body import SharedSupport
 from drake_runner.errors import InputError
-from drake_runner.files import check_writable, temp_dir_beside
+from drake_runner.files import check_writable, directory_replaced_when_complete
 from drake_runner.gait.spec import MotionSamples
 from drake_runner.ground import GroundPlane
 from drake_runner.motion.grid import output_times
@@ -179,23 +177,12 @@ class GaitSolution:
         only replaces an empty directory or a previous results directory)."""
         target = Path(directory)
         check_target(target, force)
-        tmp = temp_dir_beside(target)
-        try:
+        with directory_replaced_when_complete(target) as tmp:
             _write_trajectory(tmp / "trajectory.csv", self.columns(), self.table())
             if plots:
                 _write_plots(self, tmp / "plots")
             with open(tmp / "summary.json", "w") as f:       # last: a complete dir has a summary
                 json.dump(self.summary.to_dict(), f, indent=1, allow_nan=False)
-            if target.exists():
-                old = temp_dir_beside(target, "old")
-                os.rename(target, old / "previous")
-                os.rename(tmp, target)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.rename(tmp, target)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
         return target
 
     @classmethod
