@@ -123,7 +123,7 @@ def test_case_name_must_be_one_safe_file_name(tmp_path, monkeypatch, capsys, nam
 
 # -- damaged results ----------------------------------------------------------------------------------
 CSV_DAMAGE = {
-    "truncated": (lambda text: text[:5000],
+    "truncated": (lambda text: "\n".join(text.splitlines()[:3] + [",".join(text.splitlines()[3].split(",")[:33])]),
                   "line 4 has 33 values, the header names 119 columns (truncated? solve the case again)"),
     "non-numeric": (lambda text: text.replace("\n0,", "\nabc,", 1), "line 2: 'abc' is not a number"),
     "header only": (lambda text: text.splitlines()[0] + "\n",

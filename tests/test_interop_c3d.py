@@ -62,7 +62,8 @@ def _check_platforms(solution, c3d) -> None:
     body_weight = float(solution.summary["body_weight_N"])
     # The channels are the foot's action on the plate: the reactions on the body sum to each foot's share.
     total = -sum(p["force"] for p in platforms).T
-    np.testing.assert_allclose(total, solution.grf_feet_N[:, :3] + solution.grf_feet_N[:, 3:], atol=1e-3)
+    # C3D stores the channels as 32-bit floats: 1e-3 N, or their 6e-8 relative resolution (× 30) at kN forces.
+    np.testing.assert_allclose(total, solution.grf_feet_N[:, :3] + solution.grf_feet_N[:, 3:], rtol=2e-6, atol=1e-3)
     on_plate = np.zeros(len(solution.t_s), dtype=int)
     descriptions = c3d["parameters"]["ANALOG"]["DESCRIPTIONS"]["value"]
     for i, plate in enumerate(platforms):
@@ -75,11 +76,11 @@ def _check_platforms(solution, c3d) -> None:
         on_plate += loaded
         assert np.all(np.any([c.loaded for c in loads.contacts if c.side == side], axis=0)[loaded])
         columns = slice(0, 3) if side == "r" else slice(3, 6)
-        np.testing.assert_allclose(f[loaded], solution.grf_feet_N[loaded, columns], atol=1e-3)
+        np.testing.assert_allclose(f[loaded], solution.grf_feet_N[loaded, columns], rtol=2e-6, atol=1e-3)
         cop = loaded & (f[:, 2] > 0.01 * body_weight)
         np.testing.assert_allclose(plate["center_of_pressure"][:2, cop].T / MM, solution.zmp_m[cop], atol=1e-6)
         free_moment = sum(c.tau_W_Nm[:, 2] for c in loads.contacts if c.side == side)
-        np.testing.assert_allclose(-plate["Tz"][2, cop] / MM, free_moment[cop], atol=1e-3)
+        np.testing.assert_allclose(-plate["Tz"][2, cop] / MM, free_moment[cop], rtol=2e-6, atol=1e-3)
         _check_under_foot(model, solution.q[loaded], side, corners)
     assert np.array_equal(on_plate > 0, np.any(solution.grf_feet_N != 0, axis=1))
 
