@@ -204,6 +204,8 @@ def solve(problem: PredictionProblem, x0: np.ndarray, options: SolveOptions = So
         _run_stage(problem, result, stage, options)
         if not result.stages[-1].success and stage == "feasible" and result.violations:
             break
+    if not result.stages:    # nothing solved: the report is of the start
+        result.violations = problem.violations(result.x, tol=options.feasibility_tolerance * 10)
     result.converged = bool(result.stages and result.stages[-1].success and not result.violations)
     if (options.polish and not result.converged and options.solver == "ipopt"
             and result.stages and result.stages[-1].stage == "optimal"):

@@ -119,21 +119,30 @@ class GaitStudy:
         ``warm_solver`` solves a warm start: SNOPT (default) for a nearby neighbour, IPOPT for a
         start far from feasible (a straight stride laid on a circle: SNOPT converged from one start and
         failed from another 1e-8 away, IPOPT converged from both)."""
-        options = dataclasses.replace(self.case.solver, verbose=progress)
+        options = dataclasses.replace(self.case.solver, verbose=progress, stages=self.planned_stages(x0))
         warm_up, x_start, start = self.start(x0, progress, bool(options.stages))
-        if warm_up is None and x0 is not None and options.stages:
+        if x0 is not None and options.stages:
             # By default a warm start is polished by SNOPT's active-set SQP, which exploits a nearby
             # solution; IPOPT's interior point pushes it back into the interior and takes many times
             # longer for the same step (benchmarks/running.py times the SNOPT warm start). Measured
             # strength limits need IPOPT's form.
-            solver = "ipopt" if self.problem.strength is not None else warm_solver
-            options = dataclasses.replace(options, solver=solver, stages=("optimal",))
-        elif warm_up is not None and self.problem.strength is not None and "relaxed" not in options.stages:
-            # From the kinematic warm-up the torques are far from any strength surface (a strike
-            # without dynamics): the limits are imposed only once the goals have shaped the motion.
-            options = dataclasses.replace(options, stages=("relaxed",) + tuple(options.stages))
+            options = dataclasses.replace(options, solver="ipopt" if self.problem.strength is not None else warm_solver)
         result = self.solve_from(warm_up, x_start, options)
         return GaitSolution.from_gait(self.gait, result.x, result=result, case=self.case, start=start)
+
+    def planned_stages(self, x0=None) -> tuple[str, ...]:
+        """The solver stages ``solve(x0)`` runs after a cold start's kinematic warm-up: the case's;
+        a warm start (``x0`` given) one "optimal" stage; a cold start at measured strength with
+        "relaxed" first (from the kinematic warm-up the torques are far from any strength surface,
+        a strike without dynamics: the limits are imposed once the goals have shaped the motion)."""
+        stages = tuple(self.case.solver.stages)
+        if not stages:
+            return ()
+        if x0 is not None:
+            return ("optimal",)
+        if self.problem.strength is not None and "relaxed" not in stages:
+            return ("relaxed",) + stages
+        return stages
 
     def start(self, x0, progress: bool, solving: bool):
         """(kinematic warm-up result or None, start point, description) for ``x0`` as in ``solve``."""

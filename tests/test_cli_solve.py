@@ -48,6 +48,47 @@ def test_solve_writes_unconverged_results_and_exits_1(tmp_path, case, capsys):
     assert (out / "trajectory.csv").is_file() and len(list((out / "plots").glob("*.png"))) == len(PLOT_FILES)
 
 
+def test_the_violation_report_is_printed_once(tmp_path, case, capsys):
+    """Without --quiet the solve prints its report at the end of its progress (stderr), and the
+    command does not print it again; with no stage solved, the report is of the start (the
+    template), not "all constraints satisfied"."""
+    assert main(["solve", str(case), "--out", str(tmp_path / "res")]) == 1
+    captured = capsys.readouterr()
+    assert (captured.out + captured.err).count("constraint group(s) violated") == 1
+    assert "all constraints satisfied" not in captured.out + captured.err
+
+
+@pytest.mark.parametrize("strength, warm, expected", [
+    ("thesis", False, "kinematic warm-up, feasible, optimal"),
+    ("measured", False, "kinematic warm-up, relaxed, optimal"),
+    ("thesis", True, "optimal"),
+])
+def test_the_header_names_the_stages_that_run(tmp_path, capsys, monkeypatch, strength, warm, expected):
+    """The first line names the stages the solve will run: a cold start's kinematic warm-up and, at
+    measured strength, the relaxed stage before the case's; a warm start one optimal stage."""
+    import drake_runner.study as study_module
+
+    path = tmp_path / "case.toml"
+    stages = '["feasible", "optimal"]' if strength == "thesis" else '["optimal"]\nname = "ipopt"'
+    path.write_text(TINY.replace('strength = "thesis"', f'strength = "{strength}"').replace("stages = []",
+                                                                                          f"stages = {stages}"))
+    seed = tmp_path / "seed"
+    if warm:                      # a results directory to start from: the tiny case's template
+        (tmp_path / "tiny.toml").write_text(TINY)
+        assert main(["solve", str(tmp_path / "tiny.toml"), "--out", str(seed), "--quiet"]) == 1
+        capsys.readouterr()
+
+    class Stop(Exception):
+        pass
+
+    def stop(*args, **kwargs):
+        raise Stop
+    monkeypatch.setattr(study_module.GaitStudy, "solve", stop)
+    with pytest.raises(Stop):
+        main(["solve", str(path), "--out", str(tmp_path / "res")] + (["--warm-from", str(seed)] if warm else []))
+    assert f"(stages: {expected})" in capsys.readouterr().err.splitlines()[0]
+
+
 @pytest.mark.slow
 def test_time_limit_stops_a_solve_and_is_reported(tmp_path, case, capsys):
     case.write_text(TINY.replace("stages = []", 'name = "ipopt"\nstages = ["optimal"]\ntime_limit_s = 2.0'))

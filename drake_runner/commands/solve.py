@@ -47,11 +47,14 @@ def run(args) -> int:
     check_target(out, args.force)
     warm = GaitSolution.load(args.warm_from) if getattr(args, "warm_from", None) else None
     s = case.settings
+    study = GaitStudy(case)
+    stages = study.planned_stages(warm)
+    if stages and warm is None:
+        stages = ("kinematic warm-up",) + stages
     print(f"solving {case.name}: {s.speed_mps:g} m/s, {len(case.loads)} external load(s), "
           f"{s.num_control_points} control points per DOF, solver {case.solver.solver} "
-          f"(stages: {', '.join(case.solver.stages) or 'none'})", file=sys.stderr, flush=True)
-    solution = GaitStudy(case).solve(x0=warm, progress=not args.quiet,
-                                     warm_solver=getattr(args, "warm_solver", "snopt"))
+          f"(stages: {', '.join(stages) or 'none'})", file=sys.stderr, flush=True)
+    solution = study.solve(x0=warm, progress=not args.quiet, warm_solver=getattr(args, "warm_solver", "snopt"))
     solution.save(out, force=args.force, plots=not args.no_plots)
     summary = solution.summary
     print(f"{out}: speed {summary.speed_mps:g} m/s, step {summary.step_length_m:.3f} m in "
@@ -60,7 +63,8 @@ def run(args) -> int:
           f"peak knee torque {summary.peak_knee_torque_Nm:.1f} N·m, peak vertical GRF "
           f"{summary.peak_grf_bw.vertical:.2f} BW")
     if not solution.converged:
-        print(summary.violation_report)
+        if args.quiet:       # otherwise the solve has printed it, at the end of its progress
+            print(summary.violation_report)
         print(f"NOT CONVERGED: {out}/summary.json records \"converged\": false", file=sys.stderr)
         print(f"by how much the torque limits fall short: drake-runner strength {args.case} --warm-from {out}",
               file=sys.stderr)
