@@ -16,11 +16,13 @@ Two forms, one per solver (``LIFTED_SOLVERS``):
   v_k, with no dynamics in it. The joint torques u_k = τ_k(x)/100 N·m carry the torque limits
   (thesis Eq 7.19) as bounds and the torque effort (Eq 7.17a, walking paper Eq 26) as a
   quadratic; a sum-of-squares goal that asks for it (``SampleSquaresGoal.as_variables``) gets
-  v_k = r_k(x) and the cost Σ w·|v_k|² (the yaw moment, Eq 10.2d). A problem whose torque limits
-  are scaled by variables (``PredictionProblem.limit_scale``, the strength study) gets those
-  variables s_g ∈ [0, upper], one per joint group g (one for all: the single-scale study), the cost
-  weight·Σ s_g and the rows s_g(j)·τ_lower,j ≤ u_k,j ≤ s_g(j)·τ_upper,j; with measured strength
-  the activation rows become −s_g(j) ≤ a_k,j ≤ s_g(j).
+  v_k = r_k(x) and the cost Σ w·|v_k|² (the yaw moment, Eq 10.2d). With measured strength the
+  activations are variables too: α_k = a_k(x_k, u_window) (from the torque variables, no
+  dynamics), the strength limits their bounds −1 ≤ α_k ≤ 1 and the activation effort a quadratic
+  in them. A problem whose torque limits are scaled by variables (``PredictionProblem.limit_scale``,
+  the strength study) gets those variables s_g ∈ [0, upper], one per joint group g (one for all:
+  the single-scale study), the cost weight·Σ s_g and the linear rows s_g(j)·τ_lower,j ≤ u_k,j ≤
+  s_g(j)·τ_upper,j (measured strength: −s_g(j) ≤ α_k,j ≤ s_g(j)).
 
 Why two: Drake's IPOPT evaluates costs with their gradient at every point it tries, constraints with
 values only (derivatives where it asks for the Jacobian). With a goal a function of x, every
@@ -287,10 +289,13 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
                   x0: np.ndarray | None, patterns: dict, limits: bool = True,
                   scales: ScaleVariables | None = None) -> None:
     """The body's torques as variables u_k = τ_k(x)/100 N·m at every sample (``_add_output_variables``),
-    the torque effort a quadratic in them, and per sample k, from x_k and the torque variables of
-    its window (no dynamics): with ``limits`` the strength limits −1 ≤ a_k ≤ 1 as rows (with
-    ``scales``: a_k − G s ≤ 0 ≤ a_k + G s, each DOF's limit its group's s_g), and the activation
-    effort's term w·|a_k|² as a cost (``constraints.actuation``, ``costs.activation``)."""
+    the torque effort a quadratic in them, and the activations as variables too: at sample k,
+    α_k with the rows a_k(x_k, u_window) − α_k = 0 (``constraints.actuation``: from x_k and the
+    torque variables of its window, no dynamics). With ``limits`` the strength limits are the
+    bounds −1 ≤ α_k ≤ 1 (with ``scales``: the linear rows α_k − G s ≤ 0 ≤ α_k + G s, each DOF's
+    limit its group's s_g); the activation effort's term w·|α_k|² is a quadratic cost
+    (``costs.activation``). IPOPT so meets strength as bounds (no slacks) and the effort without a
+    Python call at its line-search trial points."""
     channels = actuation.tau_channels
     tau = evaluator.dynamics.layout.slices["tau"]
     torque_efforts = [e for e in efforts if isinstance(e, TorqueEffort)]
@@ -309,57 +314,40 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
     weights = {k: w for e in efforts if isinstance(e, ActivationEffort) for k, w in e.terms(evaluator)}
     nb = len(channels)
     G = None if scales is None else scales.matrix(channels, tau.start)
+    tau0 = None if x0 is None else actuation.torques(np.asarray(x0, float))
     for k in range(actuation.num_samples):
+        w = weights.get(k, 0.0)
+        if not limits and w == 0.0:
+            continue
         window = actuation.window(k)
         columns = evaluator.sample_variables(k)
-        nx = len(columns)
-        variables = np.r_[x_vars[columns], np.concatenate([us[j] for j in window])]
-
-        def activations(z, jac, k=k, window=window, nx=nx):
-            a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:].reshape(len(window), nb) * unit, jac)
-            return a, (np.hstack([da_dx, da_dtau * unit]) if jac else None)
-
+        nx, ncol = len(columns), len(columns) + len(window) * nb
+        alpha = prog.NewContinuousVariables(nb, f"activation_{k}")
+        at = f"t={evaluator.grid.times_s[k]:.4f}s"
         if limits and scales is None:
-            binding = prog.AddConstraint(_drake_function(activations), -np.ones(nb), np.ones(nb), variables,
-                                         description=f"t={evaluator.grid.times_s[k]:.4f}s: joint strength")
-            binding.evaluator().SetGradientSparsityPattern(_activation_pattern(actuation, k, nx, len(window)))
-        elif limits:
-            _add_scaled_strength(prog, evaluator, k, activations, variables, scales.variables, G, nx, len(window),
-                                 _activation_pattern(actuation, k, nx, len(window)))
-        w = weights.get(k, 0.0)
+            prog.AddBoundingBoxConstraint(-np.ones(nb), np.ones(nb), alpha).evaluator().set_description(
+                f"{at}: joint strength")
+        elif limits:                                                      # α − G s ≤ 0 ≤ α + G s
+            eye, inf = np.eye(nb), np.full(nb, np.inf)
+            prog.AddLinearConstraint(np.block([[eye, -G], [eye, G]]), np.r_[-inf, np.zeros(nb)],
+                                     np.r_[np.zeros(nb), inf], np.r_[alpha, scales.variables]
+                                     ).evaluator().set_description(f"{at}: scaled joint strength")
+
+        def rows(z, jac, k=k, window=window, nx=nx, ncol=ncol):
+            a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:ncol].reshape(len(window), nb) * unit, jac)
+            return a - z[ncol:], (np.hstack([da_dx, da_dtau * unit, -np.eye(nb)]) if jac else None)
+
+        variables = np.r_[x_vars[columns], np.concatenate([us[j] for j in window]), alpha]
+        binding = prog.AddConstraint(_drake_function(rows), np.zeros(nb), np.zeros(nb), variables,
+                                     description=f"{at}: activation variables")
+        binding.evaluator().SetGradientSparsityPattern(_activation_pattern(actuation, k, nx, len(window))
+                                                       + [(j, ncol + j) for j in range(nb)])
         if w > 0.0:
-            def cost(z, jac, activations=activations, w=w):
-                a, J = activations(z, jac)
-                return np.array([objective_scale * w * float(a @ a)]), (None if J is None else
-                                                                        (2.0 * objective_scale * w * a) @ J)
-            wrapped = _drake_function(cost)
-            prog.AddCost(lambda z, wrapped=wrapped: wrapped(z)[0], variables,
-                         description=ActivationEffort.name)
-
-
-def _add_scaled_strength(prog, evaluator: GridEvaluator, k: int, activations, variables, s, G: np.ndarray, nx: int,
-                         window_size: int, pattern: list[tuple[int, int]]) -> None:
-    """At sample k the rows a − G s ≤ 0 ≤ a + G s over (x_k, u_window, s): each DOF's activation
-    within its group's scale, |a_j| ≤ s_g(j); ``activations(z, jac)`` over (x_k, u_window),
-    ``pattern`` its declared sparsity."""
-    nb, ng = G.shape
-    ns = len(s)
-
-    def rows(z, jac):
-        a, J = activations(z[:-ns], jac)
-        Gs = G @ z[-ns:]
-        if not jac:
-            return np.r_[a - Gs, a + Gs], None
-        return np.r_[a - Gs, a + Gs], np.block([[J, -G], [J, G]])
-
-    inf = np.full(nb, np.inf)
-    binding = prog.AddConstraint(_drake_function(rows), np.r_[-inf, np.zeros(nb)], np.r_[np.zeros(nb), inf],
-                                 np.r_[variables, s],
-                                 description=f"t={evaluator.grid.times_s[k]:.4f}s: scaled joint strength")
-    ncol = nx + window_size * nb
-    scale_pairs = [(j, ncol + int(np.flatnonzero(G[j])[0])) for j in range(nb)]
-    half = pattern + scale_pairs
-    binding.evaluator().SetGradientSparsityPattern(half + [(nb + i, c) for i, c in half])
+            prog.AddQuadraticCost(2.0 * objective_scale * w * np.eye(nb), np.zeros(nb), alpha, is_convex=True
+                                  ).evaluator().set_description(ActivationEffort.name)
+        if x0 is not None:
+            x0_k = np.asarray(x0, float)[columns]
+            prog.SetInitialGuess(alpha, actuation.activation(k, x0_k, tau0[window], False)[0])
 
 
 def _activation_pattern(actuation: Actuation, k: int, nx: int, window_size: int) -> list[tuple[int, int]]:

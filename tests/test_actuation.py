@@ -98,24 +98,30 @@ def _check_binding(prog, binding, z0, rng):
     return J
 
 
-def test_activation_rows_and_costs_have_exact_jacobians_inside_their_pattern(built):
+def test_activation_rows_have_exact_jacobians_inside_their_pattern_and_bounded_variables(built):
     x0 = built.problem.evaluator.motion.fit(built.problem.evaluator.grid.times_s,
                                             built.template(built.problem.evaluator.grid.times_s)
                                             [:, built.problem.evaluator.active]).ravel()
     prog, _ = transcribe(built.problem, "ipopt", x0=x0)
     z0 = prog.initial_guess()
     rng = np.random.default_rng(0)
-    rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith("joint strength")]
-    costs = [b for b in prog.generic_costs() if b.evaluator().get_description() == "activation_squared"]
+    rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith("activation variables")]
+    costs = [b for b in prog.quadratic_costs() if b.evaluator().get_description() == "activation_squared"]
     assert len(rows) == built.problem.evaluator.grid.num_samples and costs
+    nb = built.problem.strength.actuation.actuators.num_dofs
+    for binding in rows:     # a_k(x_k, u) − α_k = 0 at the start, and α_k within the strength limits ±1
+        alpha = binding.variables()[-nb:]
+        assert np.allclose(binding.evaluator().Eval(z0[[prog.FindDecisionVariableIndex(v) for v in
+                                                        binding.variables()]]), 0.0, atol=1e-12)
+        boxes = [b for b in prog.bounding_box_constraints() if b.variables()[0].get_id() == alpha[0].get_id()]
+        assert len(boxes) == 1 and np.all(boxes[0].evaluator().lower_bound() == -1.0) \
+            and np.all(boxes[0].evaluator().upper_bound() == 1.0)
     for binding in rows[::5]:
         J = _check_binding(prog, binding, z0, rng)
         declared = np.zeros_like(J, dtype=bool)
         for r, c in binding.evaluator().gradient_sparsity_pattern():
             declared[r, c] = True
         assert not np.any((J != 0) & ~declared)
-    for binding in costs[::5]:
-        _check_binding(prog, binding, z0, rng)
 
 
 def test_the_plain_effort_equals_the_lifted_one(built):
@@ -128,7 +134,7 @@ def test_the_plain_effort_equals_the_lifted_one(built):
     prog, _ = transcribe(built.problem, "ipopt", x0=x)
     z0 = prog.initial_guess()
     lifted = sum(float(b.evaluator().Eval(z0[[prog.FindDecisionVariableIndex(v) for v in b.variables()]])[0])
-                 for b in prog.generic_costs() if b.evaluator().get_description() == "activation_squared")
+                 for b in prog.quadratic_costs() if b.evaluator().get_description() == "activation_squared")
     assert lifted == pytest.approx(built.problem.objective_scale * f, rel=1e-9)
     rng = np.random.default_rng(1)
     for i in rng.choice(len(x), 6, replace=False):

@@ -221,19 +221,21 @@ def test_measured_group_needs_are_the_largest_activations_of_their_dofs(measured
 
 
 def test_measured_scaled_rows_have_exact_jacobians_inside_their_pattern(measured):
-    """Rows a − G s ≤ 0 ≤ a + G s at every sample: their Jacobian over (x_k, u_window, s) matches
-    finite differences and lies inside the declared pattern; at s = the groups' needs they hold, and
-    lowering one group's s by 0.1 % breaks a row of that group only."""
+    """The activation rows a_k(x_k, u_window) − α_k = 0 at every sample: their Jacobian matches
+    finite differences and lies inside the declared pattern; the linear rows α − G s ≤ 0 ≤ α + G s
+    hold at s = the groups' needs, and lowering one group's s by 0.1 % breaks a row of that group only."""
     model, built, x, groups, problem = measured
     prog, _ = transcribe(problem, "ipopt", x0=x)
     z0 = prog.initial_guess()
-    rows = [b for b in prog.generic_constraints()
-            if b.evaluator().get_description().endswith("scaled joint strength")]
-    assert len(rows) == problem.evaluator.grid.num_samples
-    assert not [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith(": joint strength")]
+    activation_rows = [b for b in prog.generic_constraints()
+                       if b.evaluator().get_description().endswith(": activation variables")]
+    rows = [b for b in prog.linear_constraints() if b.evaluator().get_description().endswith("scaled joint strength")]
+    assert len(rows) == len(activation_rows) == problem.evaluator.grid.num_samples
+    assert not [b for b in prog.bounding_box_constraints() if b.evaluator().get_description().endswith(": joint strength")]
     rng = np.random.default_rng(2)
-    for binding in rows[::4]:
+    for binding in activation_rows[::4]:
         idx = [prog.FindDecisionVariableIndex(v) for v in binding.variables()]
+        assert np.allclose(binding.evaluator().Eval(z0[idx]), 0.0, atol=1e-12)
         z = z0[idx] + 0.01 * rng.standard_normal(len(idx))
         f = binding.evaluator()
         J = np.atleast_2d(ExtractGradient(f.Eval(InitializeAutoDiff(z))))
