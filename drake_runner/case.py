@@ -146,7 +146,8 @@ class GaitCase:
     def to_dict(self) -> dict[str, Any]:
         """The case in the file schema (JSON/TOML-ready)."""
         out: dict[str, Any] = {"motion": self.motion, "name": self.name, "description": self.description,
-                               "settings": {k: v for k, v in dataclasses.asdict(self.settings).items()
+                               "settings": {k: list(v) if isinstance(v, tuple) else v    # a subset: a list
+                                            for k, v in dataclasses.asdict(self.settings).items()
                                             if v is not None and v != math.inf}}   # None, inf: the defaults
         subject = {k: v for k, v in (("stature_m", self.stature_m), ("body_mass_kg", self.body_mass_kg))
                    if v is not None}

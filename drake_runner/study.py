@@ -55,7 +55,7 @@ class GaitStudy:
     def _fit_times(self) -> np.ndarray:
         ev = self.problem.evaluator
         dense = np.linspace(0.0, ev.motion.duration_s, FIT_SAMPLES_PER_CONTROL_POINT * ev.num_control_points)
-        return np.union1d(ev.grid.times_s, dense)
+        return np.union1d(ev.grid.times_s[ev.grid.base_samples], dense)
 
     def _fit(self, times_s: np.ndarray, q: np.ndarray) -> np.ndarray:
         ev = self.problem.evaluator

@@ -286,9 +286,9 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
 def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, efforts: list, objective_scale: float,
                   x0: np.ndarray | None, patterns: dict, limits: bool = True,
                   scales: ScaleVariables | None = None) -> None:
-    """The body's torques as variables u_k = τ_k(x)/100 N·m at every sample (``_add_output_variables``),
-    the torque effort a quadratic in them, and per sample k, from x_k and the torque variables of
-    its window (no dynamics): with ``limits`` the strength limits −1 ≤ a_k ≤ 1 as rows (with
+    """The body's torques as variables u_k = τ_k(x)/100 N·m at the actuation's samples
+    (``_add_output_variables``), the torque effort a quadratic in them, and per sample k, from x_k
+    and the torque variables of its window (no dynamics): with ``limits`` the strength limits −1 ≤ a_k ≤ 1 as rows (with
     ``scales``: a_k − G s ≤ 0 ≤ a_k + G s, each DOF's limit its group's s_g), and the activation
     effort's term w·|a_k|² as a cost (``constraints.actuation``, ``costs.activation``)."""
     channels = actuation.tau_channels
@@ -297,23 +297,23 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
     c2 = sum(e.weight * e.c2 for e in torque_efforts) if torque_efforts else np.zeros(tau.stop - tau.start)
     unit = TORQUE_SCALE_NM
     box = actuation.torque_box_Nm / unit
-    us = []
-    for k in range(actuation.num_samples):
+    us = {}
+    for k in map(int, actuation.samples):
         def torques(x_k, jac, k=k):
             y, dy = evaluator.sample(k, x_k, jac)
             return y[channels] / unit, (dy[channels] / unit if jac else None)
 
         q_diag = 2.0 * objective_scale * evaluator.grid.weights_s[k] * c2[channels - tau.start] * unit ** 2
-        us.append(_add_output_variables(prog, evaluator, x_vars, k, torques, -box, box, q_diag, x0,
-                                        "joint torque", TorqueEffort.name, patterns))
+        us[k] = _add_output_variables(prog, evaluator, x_vars, k, torques, -box, box, q_diag, x0,
+                                      "joint torque", TorqueEffort.name, patterns)
     weights = {k: w for e in efforts if isinstance(e, ActivationEffort) for k, w in e.terms(evaluator)}
     nb = len(channels)
     G = None if scales is None else scales.matrix(channels, tau.start)
-    for k in range(actuation.num_samples):
+    for k in map(int, actuation.samples):
         window = actuation.window(k)
         columns = evaluator.sample_variables(k)
         nx = len(columns)
-        variables = np.r_[x_vars[columns], np.concatenate([us[j] for j in window])]
+        variables = np.r_[x_vars[columns], np.concatenate([us[int(j)] for j in window])]
 
         def activations(z, jac, k=k, window=window, nx=nx):
             a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:].reshape(len(window), nb) * unit, jac)

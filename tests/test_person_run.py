@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from drake_runner.constants import GRAVITY_M_S2
-from drake_runner.results.output_checks import output_checks
+from drake_runner.results.output_checks import TOLERANCES, output_checks
 from drake_runner.results.physics_checks import impulse_balance, newton_residual_N
 from drake_runner.validation.write import validate_solution
 
@@ -45,15 +45,16 @@ def test_stride_obeys_newton_and_the_impulse_balance(run_3_0):
 
 
 def test_pushing_ground_friction_and_strength_at_every_output_sample(run_3_0):
-    """Exact where the formulation imposes them at the grid; at the 250 Hz output samples between
-    the grid's the ground still only pushes and stays in the friction cone. The flight wrench, the
-    ZMP and the strength between grid samples are reported (docs/human_likeness.md) and bounded
-    here by what the grid's interpolation gives."""
+    """Exact where the formulation imposes them: the flight wrench at every 250 Hz output sample
+    (the case's ``sample_at_output``), the rest at the grid; at the output samples between the
+    grid's the ground still only pushes and stays in the friction cone. The ZMP and the strength
+    between grid samples are reported (docs/human_likeness.md) and the strength bounded here by
+    what the grid's interpolation gives."""
     study, solution = run_3_0
     checks = output_checks(study, solution)
     assert checks.pull_bw <= 1e-3 and checks.friction_excess_bw <= 1e-3
-    assert checks.flight_wrench_bw < 0.15          # 2026-12-16: 0.092 BW
-    assert checks.strength_excess < 0.25           # 0.11
+    assert checks.flight_wrench_bw <= TOLERANCES["flight_wrench_bw"]    # 2026-12-21: 0.0083 BW
+    assert checks.strength_excess < 0.25           # 0.148
 
 
 def test_published_runners_on_the_stated_measures(run_3_0):

@@ -1,10 +1,10 @@
 """The joint torques on the grid as the output of muscle-tendon torque generators
-(``model.actuators``): the activation a_k = τ_k / T(θ_k, θ̇_k, τ_k, τ̇_k) of every body DOF at every
-grid sample, and the strength limits |a_k| ≤ 1 (−T₋ ≤ τ ≤ T₊: the measured, angle- and
-velocity-dependent torque limits).
+(``model.actuators``): the activation a_k = τ_k / T(θ_k, θ̇_k, τ_k, τ̇_k) of every body DOF at each
+of its grid samples (``Actuation.samples``), and the strength limits |a_k| ≤ 1 (−T₋ ≤ τ ≤ T₊:
+the measured, angle- and velocity-dependent torque limits).
 
-The torque rate τ̇ (the tendon's stretch rate) is the finite difference of the torques on the grid:
-central, τ̇_k = (τ_{k+1} − τ_{k−1}) / (t_{k+1} − t_{k−1}), and one-sided at the ends of the grid and
+The torque rate τ̇ (the tendon's stretch rate) is the finite difference of the torques at those
+samples: central, τ̇_k = (τ_{k+1} − τ_{k−1}) / (t_{k+1} − t_{k−1}), and one-sided at the ends of the grid and
 beside a strike (where the ground reaction, hence the torque, steps). So sample k's activation
 depends on its own state (q, q̇: the control points x_k) and on the torques of at most three
 samples (its ``stencil``). The IPOPT transcription gives the torques variables and evaluates the
@@ -56,11 +56,14 @@ def torque_box(actuators, q_lower: np.ndarray, q_upper: np.ndarray) -> np.ndarra
 
 @dataclass
 class Actuation:
-    """The body's torque generators on one problem's grid (see the module docstring)."""
+    """The body's torque generators on one problem's grid (see the module docstring), at its
+    ``samples`` (grid indices, increasing: the base samples, or every sample when the strength
+    holds at the output samples too)."""
 
     actuators: object                    # model.actuators.JointActuators
     evaluator: GridEvaluator
-    stencils: list[tuple[np.ndarray, np.ndarray]]
+    samples: np.ndarray
+    stencils: dict[int, tuple[np.ndarray, np.ndarray]]   # grid sample → (grid samples j, weights c)
     torque_box_Nm: np.ndarray            # per body DOF: its torque variable's bound (``torque_box``)
 
     def __post_init__(self):
@@ -72,18 +75,20 @@ class Actuation:
         self.q_fixed = ev.q_fixed[NUM_BASE:]
 
     @staticmethod
-    def on(actuators, evaluator: GridEvaluator, strike_samples, q_lower: np.ndarray, q_upper: np.ndarray) -> "Actuation":
-        """The generators on the evaluator's grid; ``q_lower``, ``q_upper``: the body DOFs' angle
-        limits (rad), which size the torque box."""
-        return Actuation(actuators, evaluator, rate_stencils(evaluator.grid.times_s, set(map(int, strike_samples))),
-                         torque_box(actuators, q_lower, q_upper))
-
-    @property
-    def num_samples(self) -> int:
-        return self.evaluator.grid.num_samples
+    def on(actuators, evaluator: GridEvaluator, samples, strike_samples, q_lower: np.ndarray,
+           q_upper: np.ndarray) -> "Actuation":
+        """The generators at the grid's ``samples`` (a strike sample among them a break of the rate
+        stencils); ``q_lower``, ``q_upper``: the body DOFs' angle limits (rad), which size the
+        torque box."""
+        samples = np.asarray(samples, dtype=int)
+        position = {int(k): i for i, k in enumerate(samples)}
+        breaks = {position[int(k)] for k in strike_samples if int(k) in position}
+        stencils = {int(k): (samples[j], c) for k, (j, c)
+                    in zip(samples, rate_stencils(evaluator.grid.times_s[samples], breaks))}
+        return Actuation(actuators, evaluator, samples, stencils, torque_box(actuators, q_lower, q_upper))
 
     def window(self, k: int) -> np.ndarray:
-        """The samples whose torques sample k's activation reads: k and its stencil, sorted."""
+        """The grid samples whose torques sample k's activation reads: k and its stencil, sorted."""
         return np.unique(np.r_[k, self.stencils[k][0]])
 
     def state(self, k: int, x_k: np.ndarray):
@@ -130,16 +135,19 @@ class Actuation:
         return a, da_dx, da_dtau
 
     def torques(self, x: np.ndarray) -> np.ndarray:
-        """The body-DOF torques (N·m) at every sample, from the dynamics at x."""
+        """The body-DOF torques (N·m) at every grid sample (num_samples × 49; NaN at a sample
+        outside ``samples``), from the dynamics at x: ``torques(x)[window(k)]`` is sample k's."""
         ev = self.evaluator
-        return np.array([ev.sample(k, np.asarray(x, float)[ev.sample_variables(k)], False)[0][self.tau_channels]
-                         for k in range(self.num_samples)])
+        tau = np.full((ev.grid.num_samples, self.actuators.num_dofs), np.nan)
+        for k in self.samples:
+            tau[k] = ev.sample(k, np.asarray(x, float)[ev.sample_variables(k)], False)[0][self.tau_channels]
+        return tau
 
     def activations(self, x: np.ndarray) -> np.ndarray:
-        """a (num_samples × 49) at x, the torques from the dynamics."""
+        """a (len(samples) × 49, rows in the order of ``samples``) at x, the torques from the dynamics."""
         ev, tau = self.evaluator, self.torques(x)
         return np.array([self.activation(k, np.asarray(x, float)[ev.sample_variables(k)], tau[self.window(k)], False)[0]
-                         for k in range(self.num_samples)])
+                         for k in self.samples])
 
 
 class StrengthLimits:
@@ -159,8 +167,9 @@ class StrengthLimits:
     def worst_violation(self, evaluator: GridEvaluator, x: np.ndarray) -> Violation | None:
         a = self.actuation.activations(x)
         excess = excess_over_bounds(a, -1.0, 1.0)
-        k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
-        return Violation(self.group, float(excess[k, j]), float(evaluator.grid.times_s[k]), self.labels()[j])
+        i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        k = self.actuation.samples[i]
+        return Violation(self.group, float(excess[i, j]), float(evaluator.grid.times_s[k]), self.labels()[j])
 
     def active_rows(self, evaluator: GridEvaluator, x: np.ndarray, tol: float) -> int:
         return int(np.sum(np.abs(np.abs(self.actuation.activations(x)) - 1.0) <= tol))
@@ -177,6 +186,6 @@ class StrengthLimits:
         a = np.abs(self.actuation.activations(x))
         groups, labels = groups_of(self.actuation.tau_channels), self.labels()
         worst = [(0.0, "", 0.0)] * num_groups
-        for k in range(len(a)):
-            worst = worst_by_group(worst, a[k], groups, labels, float(evaluator.grid.times_s[k]))
+        for i, k in enumerate(self.actuation.samples):
+            worst = worst_by_group(worst, a[i], groups, labels, float(evaluator.grid.times_s[k]))
         return worst

@@ -23,29 +23,28 @@ class ActivationEffort:
         self.weight = weight
 
     def terms(self, evaluator: GridEvaluator) -> list[tuple[int, float]]:
-        """(sample k, weight·w_k) of every term."""
+        """(sample k, weight·w_k) of every term (the base samples: the output samples weigh 0)."""
         return [(k, self.weight * w) for k, w in enumerate(evaluator.grid.weights_s) if w > 0.0]
 
     def value_and_gradient(self, evaluator: GridEvaluator, x, with_gradient: bool):
         """f at x with the torques from the dynamics, and ∂f/∂x (the plain form and reports)."""
         act = self.actuation
         x = np.asarray(x, dtype=float)
-        taus, dtaus = [], []
-        for k in range(act.num_samples):
+        taus, dtaus = {}, {}
+        for k in map(int, act.samples):
             idx = evaluator.sample_variables(k)
             y, dy = evaluator.sample(k, x[idx], with_gradient)
-            taus.append(y[act.tau_channels])
-            dtaus.append(None if dy is None else dy[act.tau_channels])
-        tau = np.array(taus)
+            taus[k] = y[act.tau_channels]
+            dtaus[k] = None if dy is None else dy[act.tau_channels]
         f, g = 0.0, (np.zeros(len(x)) if with_gradient else None)
         for k, w in self.terms(evaluator):
             window = act.window(k)
             idx = evaluator.sample_variables(k)
-            a, da_dx, da_dtau = act.activation(k, x[idx], tau[window], with_gradient)
+            a, da_dx, da_dtau = act.activation(k, x[idx], np.array([taus[int(j)] for j in window]), with_gradient)
             f += w * float(a @ a)
             if with_gradient:
                 g[idx] += 2.0 * w * (a @ da_dx)
                 nb = len(a)
                 for i, j in enumerate(window):
-                    g[evaluator.sample_variables(int(j))] += 2.0 * w * (a @ da_dtau[:, i * nb:(i + 1) * nb]) @ dtaus[j]
+                    g[evaluator.sample_variables(int(j))] += 2.0 * w * (a @ da_dtau[:, i * nb:(i + 1) * nb]) @ dtaus[int(j)]
         return f, g

@@ -55,15 +55,17 @@ def yaw_moment_at_zmp(F_W_N: np.ndarray, M_O_W_Nm: np.ndarray, eps_N: float = 0.
 
 
 def subset_trapezoid_weights(grid: TimeGrid, samples) -> np.ndarray:
-    """Trapezoid weights (s), one per entry of ``samples``, for ∫ over the grid intervals
-    [t_k, t_k+1] whose both ends are in ``samples`` (a lone sample gets weight 0)."""
+    """Trapezoid weights (s), one per entry of ``samples``, for ∫ over the intervals between
+    consecutive base samples of the grid whose both ends are in ``samples`` (a lone sample, and
+    an output sample, get weight 0)."""
     samples = np.asarray(samples, dtype=int)
     where = {int(k): i for i, k in enumerate(samples)}
     w = np.zeros(len(samples))
-    for k, i in where.items():
-        j = where.get(k + 1)
-        if j is not None:
-            dt = grid.times_s[k + 1] - grid.times_s[k]
+    base = grid.base_samples
+    for k, k_next in zip(base[:-1], base[1:]):
+        i, j = where.get(int(k)), where.get(int(k_next))
+        if i is not None and j is not None:
+            dt = grid.times_s[k_next] - grid.times_s[k]
             w[i] += dt / 2
             w[j] += dt / 2
     return w

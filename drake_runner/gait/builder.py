@@ -2,11 +2,12 @@
 is needed to interpret its solution (``BuiltGait``).
 
 The builder owns what every gait shares: the spline with a knot at every phase boundary (each phase
-its own cubic pieces), the grid, the whole-body dynamics tracking both feet's contact points, the
-contact schedule (``gait.schedule``) and from it the contact, clearance, ZMP, friction-cone and
-zero-flight-wrench families, the joint-torque limits at every sample, the end-state map's rows, the
-joint-limit bounds on the control points and the kinematic warm-up problem of a cold start. The
-spec adds its goals, further constraints and linear constraints (recipes of its ``GaitContext``).
+its own cubic pieces), the grid (with output samples where the families the spec names at the
+output rate hold), the whole-body dynamics tracking both feet's contact points, the contact
+schedule (``gait.schedule``) and from it the contact, clearance, ZMP, friction-cone and
+zero-flight-wrench families, the joint-torque limits at every base sample, the end-state map's
+rows, the joint-limit bounds on the control points and the kinematic warm-up problem of a cold
+start. The spec adds its goals, further constraints and linear constraints (recipes of its ``GaitContext``).
 """
 
 from __future__ import annotations
@@ -126,6 +127,14 @@ def foot_points(model: HumanModel) -> list[TrackedPoint]:
                          model.contact_points[f"{s}_{p}"].p_BC) for s in "rl" for p in FOOT_POINTS]
 
 
+def _sampled_at_output(spec: GaitSpec, t_s: float) -> bool:
+    """Whether a family of ``spec.discretization.at_output`` holds at time t: the flight wrench in
+    flight, the ZMP and the friction cone in support, the strength everywhere."""
+    named = set(spec.discretization.at_output)
+    in_flight = support_at(spec, t_s) is None
+    return "strength" in named or ("flight_wrench" in named if in_flight else bool(named & {"zmp", "friction_cone"}))
+
+
 def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -> BuiltGait:
     """The prediction problem of ``spec`` for ``model`` carrying ``loads``."""
     loads = list(loads)
@@ -136,21 +145,22 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
     knots += [k for k in knots if any(abs(k - t) < TOL_S for t in c1)]        # double knots: C¹ there
     motion = BsplineMotion(disc.num_control_points, spec.duration_s, interior_knots_s=knots)
     grid = TimeGrid.from_breakpoints(list(motion.knots_s) + bounds[1:-1], disc.points_per_interval)
-    if disc.output_rate_hz is not None:
-        grid = grid.with_output_times(disc.output_rate_hz)
     if c1:   # the strike at a double knot is sampled on both sides (the phase before ends at t⁻)
         grid = grid.with_times([t - C1_SAMPLE_GAP_S for t in c1])
+    if disc.at_output:
+        grid = grid.with_output_times(disc.output_rate_hz, keep=lambda t: _sampled_at_output(spec, t))
     dynamics = WholeBodyDynamics(model.plant, loads, foot_points(model) + list(spec.tracked_points))
     layout = dynamics.layout
     equality = {grid.index_of(t) for t in list(motion.knots_s) + [t - C1_SAMPLE_GAP_S for t in c1]}
-    schedule = ContactSchedule.build(spec, layout, grid.times_s, equality)
+    schedule = ContactSchedule.build(spec, layout, grid.times_s, equality, grid.output_samples, disc.at_output)
+    strength_samples = grid.base_samples if "strength" not in disc.at_output else np.arange(grid.num_samples)
 
     active = model.active_indices(spec.freeze_set)
     evaluator = GridEvaluator(dynamics, motion, grid, active, model.q_neutral(spec.freeze_set), schedule.supports)
     weight_N = supported_weight_N(model.total_mass_kg, loads)
     actuation = (None if model.actuators is None
-                 else Actuation.on(model.actuators, evaluator, schedule.strike_samples, model.q_lower[NUM_BASE:],
-                                   model.q_upper[NUM_BASE:]))
+                 else Actuation.on(model.actuators, evaluator, strength_samples, schedule.strike_samples,
+                                   model.q_lower[NUM_BASE:], model.q_upper[NUM_BASE:]))
     context = GaitContext(model, layout, evaluator, schedule, weight_N, actuation)
     constraints = [
         selection_constraint(CONTACT_GROUP, layout.size, schedule.contact_rows),
@@ -160,7 +170,7 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
         zero_wrench_in_flight(layout, schedule.flight_tolerance_bw, weight_N, model.stature_m),
     ]
     if actuation is None:   # the constant limits of a table; a measured set's limits are the actuators'
-        constraints.append(torque_limits(layout, model, range(grid.num_samples)))
+        constraints.append(torque_limits(layout, model, strength_samples))
     constraints = [c for c in constraints if len(c.samples)]
     for recipe in spec.constraints:
         constraints += recipe(context)

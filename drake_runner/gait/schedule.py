@@ -14,6 +14,8 @@ Rules, the same for every gait:
   when, through the end-state map, it was swinging at the end. Its no-slip rows hold there (or at
   every knot with ``no_slip = "all"``); within ``STRIKE_GAP_S`` before a strike it gets no
   clearance rows (it is about to touch down).
+- An output sample (``TimeGrid.output_samples``) carries only the ground-reaction families named
+  in ``at_output`` (``OUTPUT_FAMILIES``: "flight_wrench", "zmp", "friction_cone"), no foot rows.
 - With an end-state map the end sample and the start sample are tied: a foot at the end whose
   image at the start strikes gets no rows (the start's rows carry them), and a foot in contact at
   the start whose image at the end is in contact too gets none (the end's rows carry them). Rows
@@ -73,9 +75,11 @@ class ContactSchedule:
         return [k for k, _ in self.strikes]
 
     @staticmethod
-    def build(spec: GaitSpec, layout: SampleLayout, times_s: np.ndarray, equality_samples: set[int]) -> "ContactSchedule":
+    def build(spec: GaitSpec, layout: SampleLayout, times_s: np.ndarray, equality_samples: set[int],
+              output_samples=(), at_output: tuple[str, ...] = ()) -> "ContactSchedule":
         """The schedule of ``spec`` at the grid ``times_s``; ``equality_samples``: where held
-        coordinates and the flight wrench are equalities (the knots)."""
+        coordinates and the flight wrench are equalities (the knots); ``output_samples`` carry only
+        the families of ``at_output``."""
         out = ContactSchedule()
         bounds = spec.boundaries_s()
         policy, end_map = spec.contact, spec.end_state
@@ -84,10 +88,19 @@ class ContactSchedule:
         start_strikes = {side for side, t in strike_times if abs(t) <= TOL_S}
         images = {side: next(s for s in SIDES if end_map.foot_at_start(s) == side) for side in start_strikes}
         approaching = strike_times + [(images[side], bounds[-1]) for side in start_strikes]   # incl. at the end
+        output_samples = set(map(int, output_samples))
         for k, t in enumerate(times_s):
             later = spec.phases[phase_index(bounds, t)]
             earlier = spec.phases[phase_index(bounds, t, starting=False)]
             out.supports.append(later.support)
+            if k in output_samples:
+                if later.support is None and "flight_wrench" in at_output:
+                    out.flight_tolerance_bw[k] = policy.flight_tolerance_bw
+                if later.support is not None and "zmp" in at_output:
+                    out.polygons[k] = later.zmp_region_W
+                if later.support is not None and "friction_cone" in at_output:
+                    out.support_samples.append(k)
+                continue
             if later.support is not None:
                 out.support_samples.append(k)
                 keep = earlier is not later and earlier.zmp_region_at_end

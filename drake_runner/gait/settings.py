@@ -1,7 +1,7 @@
 """Settings fields that carry their own bounds and units, and the one check that reads them.
 
 A gait's settings are a frozen dataclass whose fields are declared with ``number``, ``integer``,
-``flag``, ``choice`` or ``freeze_set``::
+``flag``, ``choice``, ``subset`` (a list of distinct choices, read as a tuple) or ``freeze_set``::
 
     speed_mps: float = number(lo=0.0, lo_open=True, unit="m/s")       # required (no default)
     level: float = number(0.001, lo=-0.001, hi=0.001)
@@ -22,7 +22,7 @@ from typing import Any
 
 from drake_runner.errors import FieldError, InputError
 
-KINDS = ("number", "integer", "flag", "choice", "freeze_set")
+KINDS = ("number", "integer", "flag", "choice", "subset", "freeze_set")
 # Bounds on a problem's size: the example cases use 6-12 control points per DOF and 2-3 grid points
 # per interval; beyond these the problem no longer fits a workstation's memory or a day's solve.
 MAX_CONTROL_POINTS = 40
@@ -75,10 +75,18 @@ class FieldCheck:
                 raise FieldError(name, value, "must be true or false")
             return value
         choices = freeze_sets if self.kind == "freeze_set" else self.choices
+        allowed = f"allowed values are {', '.join(repr(c) for c in choices)}"
+        if self.kind == "subset":
+            if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+                raise FieldError(name, value, f"must be a list of names (possibly empty): {allowed}")
+            unknown = [v for v in value if v not in choices]
+            if unknown or len(set(value)) != len(value):
+                raise FieldError(name, value, f"{allowed}, each at most once")
+            return tuple(value)
         if not isinstance(value, str):
             raise FieldError(name, value, "must be a string")
         if value not in choices:
-            raise FieldError(name, value, f"allowed values are {', '.join(repr(c) for c in choices)}")
+            raise FieldError(name, value, allowed)
         return value
 
 
@@ -103,6 +111,11 @@ def flag(default=MISSING):
 
 def choice(default=MISSING, *, choices: tuple[str, ...]):
     return _field(default, FieldCheck("choice", choices=tuple(choices)))
+
+
+def subset(default=(), *, choices: tuple[str, ...]):
+    """A list of distinct names from ``choices`` (a TOML array), read as a tuple; default none."""
+    return _field(tuple(default), FieldCheck("subset", choices=tuple(choices)))
 
 
 def freeze_set(default=MISSING):

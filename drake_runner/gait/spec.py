@@ -28,6 +28,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from drake_runner.constants import OUTPUT_RATE_HZ
 from drake_runner.dynamics.whole_body import Support, TrackedPoint
 from drake_runner.gait.contact import CONTACT_MODES
 from drake_runner.gait.footprint import Footprint
@@ -181,18 +182,31 @@ class MotionSamples:
                                for f in dataclasses.fields(self)))
 
 
+# The constraint families that may hold at every output sample too (``Discretization.at_output``):
+# the zero ground wrench in flight, the ZMP in its region, the unilateral friction cone, the
+# strength (torque or activation) limits.
+OUTPUT_FAMILIES = ("flight_wrench", "zmp", "friction_cone", "strength")
+
+
 @dataclass(frozen=True)
 class Discretization:
     """``num_control_points`` per coordinate over the whole spec, ``points_per_interval`` grid points
     inside each knot interval; at each of ``c1_times_s`` (phase boundaries) a double knot leaves the
     accelerations free to jump (a strike inside the problem), and the grid samples both sides. With
-    ``output_rate_hz`` the grid also holds every time a solution is sampled at (``motion.grid.
-    output_times``): each path constraint then holds at every output sample, not only between."""
+    ``at_output`` (names from ``OUTPUT_FAMILIES``) the grid also holds every time a solution is
+    sampled at (``output_rate_hz``, ``motion.grid.output_times``) as output samples, where those
+    families hold too; the costs and the other families keep the base samples."""
 
     num_control_points: int
     points_per_interval: int
     c1_times_s: tuple[float, ...] = ()
-    output_rate_hz: float | None = None
+    at_output: tuple[str, ...] = ()
+    output_rate_hz: float = OUTPUT_RATE_HZ
+
+    def __post_init__(self):
+        unknown = set(self.at_output) - set(OUTPUT_FAMILIES)
+        if unknown:
+            raise ValueError(f"at_output: unknown families {sorted(unknown)}, allowed {OUTPUT_FAMILIES}")
 
 
 @dataclass(frozen=True)
@@ -201,7 +215,8 @@ class ContactPolicy:
     (no slip at each foot's strike, or at every knot with ``no_slip = "all"``) and between knots
     within ``band_m`` of their targets (``band_horizontal``: x, y too and heights from both sides;
     else heights from below only). Swinging feet clear the ground by ``clearance_m``; in flight the
-    ground wrench is zero at the knots and within ``flight_tolerance_bw`` body weights between them.
+    ground wrench is zero at the knots and within ``flight_tolerance_bw`` body weights between them
+    (and at the output samples, ``Discretization.at_output``).
     The ground reaction stays in the friction cone of ``friction_coefficient`` in support."""
 
     friction_coefficient: float
@@ -255,8 +270,9 @@ class GaitContext:
         return self.evaluator.active
 
     @property
-    def all_samples(self) -> range:
-        return range(self.evaluator.grid.num_samples)
+    def base_samples(self) -> np.ndarray:
+        """The grid's base samples (without its output samples): where a recipe's rows hold."""
+        return self.evaluator.grid.base_samples
 
 
 Recipe = Callable[[GaitContext], list]

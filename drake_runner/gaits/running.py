@@ -31,7 +31,6 @@ import numpy as np
 
 from drake_runner.constraints.coupling import ArmLegCoupling, coupling_points
 from drake_runner.constraints.selection import Row
-from drake_runner.constants import OUTPUT_RATE_HZ
 from drake_runner.costs.impulse import StrikeImpulse
 from drake_runner.costs.yaw_moment import YawMomentGoal
 from drake_runner.errors import FieldError
@@ -41,9 +40,9 @@ from drake_runner.gait.footprint import Footprint
 from drake_runner.gait.path import RunningPath
 from drake_runner.gait.running_timing import RunningTiming, running_timing
 from drake_runner.gait.settings import (MAX_CONTROL_POINTS, MAX_POINTS_PER_INTERVAL, choice, flag, freeze_set,
-                                        integer, number)
-from drake_runner.gait.spec import (ContactPolicy, Discretization, EndStateMap, FootState, GaitContext, GaitSpec,
-                                    Phase, TemplateSpec)
+                                        integer, number, subset)
+from drake_runner.gait.spec import (OUTPUT_FAMILIES, ContactPolicy, Discretization, EndStateMap, FootState,
+                                    GaitContext, GaitSpec, Phase, TemplateSpec)
 from drake_runner.gait.template import running_leg_pattern_deg
 from drake_runner.ground import GroundPlane
 from drake_runner.model.human import HumanModel
@@ -79,7 +78,7 @@ class RunningSettings:
     turn: str = choice("left", choices=("left", "right"))          # counter-clockwise or clockwise around the marker
     friction_coefficient: float = number(0.8, lo=0.0, hi=2.0, lo_open=True)
     clearance_m: float = number(1e-3, lo=0.0, hi=0.1, unit="m")    # ε of thesis Eq 7.24
-    flight_wrench_tolerance_bw: float = number(0.05, lo=0.0, hi=1.0)   # |ground wrench| in flight between knots
+    flight_wrench_tolerance_bw: float = number(0.05, lo=0.0, hi=1.0)   # each flight wrench component (BW) between knots
     contact_sag_m: float = number(2e-3, lo=0.0, hi=0.02, unit="m")  # contacting points may dip this far between knots
     effort: str = choice("auto", choices=EFFORTS)    # auto: Σ a² (activation) with measured strength, else Σ τ² (Eq 7.17a)
     stance: str = choice("flat", choices=tuple(STANCES))           # the stance foot's contact sequence
@@ -91,7 +90,7 @@ class RunningSettings:
     no_slip: str = choice("strike", choices=("strike", "all"))     # zero contact velocity at the strike (Eq 7.30) or every knot
     num_control_points: int = integer(12, minimum=7, maximum=MAX_CONTROL_POINTS)                # per DOF and step (one cubic span per phase)
     points_per_interval: int = integer(2, minimum=0, maximum=MAX_POINTS_PER_INTERVAL)
-    sample_at_output: bool = flag(False)                           # constraints at every 250 Hz output sample too
+    sample_at_output: tuple = subset(choices=OUTPUT_FAMILIES)    # families that hold at every 250 Hz output sample too
     freeze_set: str = freeze_set("running")
     objective_scale: float = number(1e-4, lo=0.0, lo_open=True)
     arm_leg_coupling: bool = flag(False)                            # thesis Eq 10.3
@@ -131,12 +130,12 @@ def running_spec(model: HumanModel, settings: RunningSettings, ground: GroundPla
         phases = step_phases(timing, right, "l", settings.stance) + step_phases(timing, left, "r", settings.stance)
         end = EndStateMap.along_path(model, path, 2 * sl, rise_m=2 * float(ground.height_m(sl, 0.0)))
         grid = Discretization(2 * settings.num_control_points - 2, settings.points_per_interval, (timing.step_time_s,),
-                              _output_rate(settings))
+                              settings.sample_at_output)
     else:
         right = _footprint(model, path, "r", 0.0, -D, ground)
         phases = step_phases(timing, right, "l", settings.stance)
         end = EndStateMap.mirror(model, np.array([sl, 0.0, float(ground.height_m(sl, 0.0))]))
-        grid = Discretization(settings.num_control_points, settings.points_per_interval, (), _output_rate(settings))
+        grid = Discretization(settings.num_control_points, settings.points_per_interval, (), settings.sample_at_output)
     mid_support = timing.support_time_s / 2
     template = TemplateSpec(running_leg_pattern_deg, timing.step_time_s,
                             timing.support_time_s / (2 * timing.step_time_s), timing.speed_mps, mid_support,
@@ -165,11 +164,6 @@ def step_phases(timing: RunningTiming, stance: Footprint, swing_side: str, seque
                     f"{side}_{segment}", stance.region(region))
               for (name, mode, segment, region), start, end in zip(STANCES[sequence], (0.0, t1, t2), (t1, t2, t_s))]
     return phases + [Phase("flight", T - t_s, (FootState(side), FootState(swing_side)))]
-
-
-def _output_rate(settings) -> float | None:
-    """The rate of the solution's samples, when the constraints must hold at each of them."""
-    return OUTPUT_RATE_HZ if settings.sample_at_output else None
 
 
 def _footprint(model, path: RunningPath, side: str, s_m: float, n_m: float, ground: GroundPlane) -> Footprint:
@@ -207,7 +201,7 @@ def _arm_leg_coupling(settings: RunningSettings):
             return []
         lengths = ctx.model.segment_lengths()
         scale = lengths["r_upper_arm"] * lengths["r_thigh"]
-        return [ArmLegCoupling(ctx.layout, ctx.all_samples, f"{arm}_shoulder", f"{arm}_elbow", f"{leg}_hip",
+        return [ArmLegCoupling(ctx.layout, ctx.base_samples, f"{arm}_shoulder", f"{arm}_elbow", f"{leg}_hip",
                                f"{leg}_knee", length_scale_m2=scale) for arm, leg in (("l", "r"), ("r", "l"))]
     return constraints
 

@@ -34,15 +34,14 @@ import numpy as np
 from drake_runner.constraints.coupling import ArmLegCoupling
 from drake_runner.constraints.knee_window import knee_window
 from drake_runner.constraints.self_avoidance import SelfAvoidance
-from drake_runner.constants import OUTPUT_RATE_HZ
 from drake_runner.dynamics.whole_body import SharedSupport, TrackedPoint
 from drake_runner.gaits import Gait
 from drake_runner.gait.footprint import Footprint, convex_hull_ccw
 from drake_runner.gait.effort import EFFORTS, effort_goal
 from drake_runner.gait.settings import (MAX_CONTROL_POINTS, MAX_POINTS_PER_INTERVAL, choice, flag, freeze_set,
-                                        integer, number)
-from drake_runner.gait.spec import (ContactPolicy, Discretization, EndStateMap, FootState, GaitContext, GaitSpec,
-                                    Phase, TemplateSpec)
+                                        integer, number, subset)
+from drake_runner.gait.spec import (OUTPUT_FAMILIES, ContactPolicy, Discretization, EndStateMap, FootState,
+                                    GaitContext, GaitSpec, Phase, TemplateSpec)
 from drake_runner.gait.template import walking_leg_pattern_deg
 from drake_runner.gait.walking_timing import DOUBLE_SUPPORT_FRACTION, REAR_FOOT_FRACTION, WalkingTiming
 from drake_runner.model.human import HumanModel
@@ -70,7 +69,7 @@ class WalkingSettings:
     periodic_accelerations: bool = flag(False)   # q̈(T) = mirror(q̈(0)) too: GRF and ZMP continuous across heel strike
     num_control_points: int = integer(6, minimum=6, maximum=MAX_CONTROL_POINTS)                      # per DOF (the paper's); one cubic span per phase
     points_per_interval: int = integer(3, minimum=0, maximum=MAX_POINTS_PER_INTERVAL)
-    sample_at_output: bool = flag(False)                                 # constraints at every 250 Hz output sample too
+    sample_at_output: tuple = subset(choices=OUTPUT_FAMILIES)    # families that hold at every 250 Hz output sample too
     freeze_set: str = freeze_set("walking")
     objective_scale: float = number(1.0, lo=0.0, lo_open=True)
 
@@ -106,7 +105,7 @@ def walking_spec(model: HumanModel, settings: WalkingSettings) -> GaitSpec:
         motion="walking", description="the walking step", phases=phases,
         end_state=EndStateMap.mirror(model, np.array([L, 0.0, 0.0]), accelerations=settings.periodic_accelerations),
         discretization=Discretization(settings.num_control_points, settings.points_per_interval, (),
-                                      OUTPUT_RATE_HZ if settings.sample_at_output else None),
+                                      settings.sample_at_output),
         contact=ContactPolicy(settings.friction_coefficient, settings.clearance_m, settings.contact_band_m,
                               band_horizontal=True, no_slip="all"),
         template=template, timing=timing, freeze_set=settings.freeze_set, objective_scale=settings.objective_scale,
@@ -138,9 +137,9 @@ def _arms(settings: WalkingSettings):
         out = []
         for s, other in (("l", "r"), ("r", "l")):
             if settings.arm_leg_coupling:
-                out.append(ArmLegCoupling(ctx.layout, ctx.all_samples, f"{s}_shoulder", f"{s}_wrist", f"{other}_hip",
+                out.append(ArmLegCoupling(ctx.layout, ctx.base_samples, f"{s}_shoulder", f"{s}_wrist", f"{other}_hip",
                                           f"{other}_ankle", length_scale_m2=arm_m * leg_m))
-            out.append(SelfAvoidance(ctx.layout, ctx.all_samples, f"{s}_wrist", f"{s}_hip",
+            out.append(SelfAvoidance(ctx.layout, ctx.base_samples, f"{s}_wrist", f"{s}_hip",
                                      settings.wrist_radius_m, settings.hip_radius_m))
         return out
     return constraints

@@ -2,7 +2,10 @@
 
 It contains every breakpoint (knots, phase boundaries, event instants) and ``points_per_interval``
 evenly spaced points strictly between consecutive breakpoints (walking paper §6: constraints at the
-knots and between them). Integrals use the trapezoidal rule on the same grid.
+knots and between them), its *base samples*. Integrals use the trapezoidal rule on the base samples.
+It may also hold *output samples* (``with_output_times``): the times a solution is sampled at, where
+only the constraint families a case names hold; they carry no quadrature weight, so the integral
+costs stay those of the base samples.
 """
 
 from __future__ import annotations
@@ -23,7 +26,8 @@ def output_times(duration_s: float, rate_hz: float) -> np.ndarray:
 @dataclass(frozen=True)
 class TimeGrid:
     times_s: np.ndarray     # (num_samples,), increasing, first 0 and last T
-    weights_s: np.ndarray   # (num_samples,), trapezoidal quadrature weights, sum = T
+    weights_s: np.ndarray   # (num_samples,), trapezoidal quadrature weights over the base samples, sum = T
+    is_output: np.ndarray | None = None   # (num_samples,) bool: an output sample (weight 0); None: none
 
     @staticmethod
     def from_breakpoints(breakpoints_s, points_per_interval: int) -> "TimeGrid":
@@ -48,15 +52,39 @@ class TimeGrid:
         return TimeGrid(times, weights)
 
     def with_times(self, extra_times_s) -> "TimeGrid":
-        """This grid with further sample times inserted (e.g. just before a strike)."""
+        """This grid with further base samples inserted (e.g. just before a strike)."""
+        if self.is_output is not None:
+            raise ValueError("base samples go in before the output samples")
         return TimeGrid.from_times(np.sort(np.r_[self.times_s, np.asarray(extra_times_s, float)]))
 
-    def with_output_times(self, rate_hz: float, tol_s: float = 1e-9) -> "TimeGrid":
-        """This grid with every time of ``output_times`` over its span that it does not already
-        hold (within ``tol_s``): constraints at these samples hold at every sample of a solution."""
+    def with_output_times(self, rate_hz: float, keep=None, tol_s: float = 1e-9) -> "TimeGrid":
+        """This grid with, as output samples, every time t of ``output_times`` over its span that
+        it does not already hold (within ``tol_s``) and, if given, with ``keep(t)`` true; the base
+        samples keep their weights."""
         extra = output_times(float(self.times_s[-1]), rate_hz)
-        near = np.abs(extra[:, None] - self.times_s[None, :]).min(axis=1) <= tol_s
-        return self.with_times(extra[~near])
+        extra = extra[np.abs(extra[:, None] - self.times_s[None, :]).min(axis=1) > tol_s]
+        if keep is not None:
+            extra = extra[[bool(keep(t)) for t in extra]]
+        times = np.r_[self.times_s, extra]
+        order = np.argsort(times, kind="stable")
+        is_output = np.r_[self.output_mask, np.ones(len(extra), bool)][order]
+        weights = np.r_[self.weights_s, np.zeros(len(extra))][order]
+        return TimeGrid(times[order], weights, is_output)
+
+    @property
+    def output_mask(self) -> np.ndarray:
+        """(num_samples,) bool: True at the output samples."""
+        return np.zeros(self.num_samples, bool) if self.is_output is None else self.is_output
+
+    @property
+    def base_samples(self) -> np.ndarray:
+        """Indices of the base samples (knots, phase boundaries, points between), increasing."""
+        return np.flatnonzero(~self.output_mask)
+
+    @property
+    def output_samples(self) -> np.ndarray:
+        """Indices of the output samples, increasing (empty without ``with_output_times``)."""
+        return np.flatnonzero(self.output_mask)
 
     @property
     def num_samples(self) -> int:

@@ -1,0 +1,105 @@
+"""Output samples (``sample_at_output``, issue 15 item 3): the grid holds every 250 Hz output time
+for the constraint families a case names and for those only; the costs keep the base samples'
+quadrature, so the objective at a motion does not change; a bad value of the setting is refused."""
+
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+import pytest
+
+from drake_runner.case import case_from_dict
+from drake_runner.constants import OUTPUT_RATE_HZ
+from drake_runner.constraints.limits import TorqueLimits
+from drake_runner.errors import InputError
+from drake_runner.gait.spec import OUTPUT_FAMILIES
+from drake_runner.motion.grid import TimeGrid, output_times
+from drake_runner.study import GaitStudy
+
+FAMILY_GROUPS = {"flight_wrench": "zero ground wrench in flight", "zmp": "ZMP in support region",
+                 "friction_cone": "unilateral contact and friction cone"}
+
+
+def _study(at_output, strength="measured") -> GaitStudy:
+    return GaitStudy(case_from_dict({"motion": "running", "name": "output samples", "settings": {
+        "speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0, "sample_at_output": list(at_output)},
+        "model": {"strength": strength}, "solver": {"stages": []}}, "t.toml"))
+
+
+@pytest.fixture(scope="module")
+def studies() -> dict[tuple, GaitStudy]:
+    return {names: _study(names) for names in [(), ("flight_wrench",), ("zmp",), OUTPUT_FAMILIES]}
+
+
+def _samples(study: GaitStudy, group: str) -> set[int]:
+    return {int(k) for c in study.problem.path_constraints if c.group == group for k in c.samples}
+
+
+def test_output_times_join_the_grid_without_quadrature_weight():
+    grid = TimeGrid.from_breakpoints([0.0, 0.1, 0.3], 1)
+    out = grid.with_output_times(50.0)
+    assert np.array_equal(out.times_s[out.base_samples], grid.times_s)
+    np.testing.assert_array_equal(out.weights_s[out.base_samples], grid.weights_s)
+    assert np.all(out.weights_s[out.output_samples] == 0.0) and out.weights_s.sum() == pytest.approx(0.3)
+    expected = [t for t in output_times(0.3, 50.0) if np.abs(grid.times_s - t).min() > 1e-9]
+    np.testing.assert_allclose(out.times_s[out.output_samples], expected)
+    assert len(grid.output_samples) == 0 and np.array_equal(grid.base_samples, np.arange(grid.num_samples))
+    with pytest.raises(ValueError, match="before the output samples"):
+        out.with_times([0.05])
+
+
+def test_the_named_families_and_only_they_hold_at_the_output_samples(studies):
+    base = studies[()]
+    base_times = base.problem.evaluator.grid.times_s
+    for names, study in studies.items():
+        grid = study.problem.evaluator.grid
+        assert np.array_equal(grid.times_s[grid.base_samples], base_times)
+        needed = lambda t: "strength" in names or (("flight_wrench" in names) if study.gait.support_at(t) is None
+                                                   else bool({"zmp", "friction_cone"} & set(names)))
+        expected = [t for t in output_times(grid.times_s[-1], OUTPUT_RATE_HZ)
+                    if np.abs(base_times - t).min() > 1e-9 and needed(t)]
+        np.testing.assert_allclose(grid.times_s[grid.output_samples], expected)
+        outputs, supported = set(grid.output_samples.tolist()), study.gait.schedule.supports
+        for family, group in FAMILY_GROUPS.items():
+            samples = _samples(study, group)
+            at_base = {int(k) for k in grid.base_samples} & samples
+            assert {grid.times_s[k] for k in at_base} == {base_times[k] for k in _samples(base, group)}
+            in_phase = {k for k in outputs if (supported[k] is None) == (family == "flight_wrench")}
+            assert samples & outputs == (in_phase if family in names else set()), (names, family)
+        for group in ("foot contact (placement and no slip)", "ground penetration and clearance"):
+            assert not _samples(study, group) & outputs
+        strength = study.problem.strength.actuation.samples
+        assert np.array_equal(strength, np.arange(grid.num_samples) if "strength" in names else grid.base_samples)
+
+
+def test_thesis_torque_limits_at_the_output_samples_when_named():
+    grid_of = lambda s: s.problem.evaluator.grid
+    for names in [("zmp",), ("strength",)]:
+        study = _study(names, strength="thesis")
+        limits = next(c for c in study.problem.path_constraints if isinstance(c, TorqueLimits))
+        expected = np.arange(grid_of(study).num_samples) if "strength" in names else grid_of(study).base_samples
+        assert np.array_equal(np.sort(limits.samples), expected)
+
+
+def test_the_objective_keeps_the_base_quadrature(studies):
+    base = studies[()]
+    x = base.initial_guess()
+    for names in [("flight_wrench",), ("zmp",)]:
+        np.testing.assert_array_equal(studies[names].initial_guess(), x)
+        assert studies[names].problem.objective_terms(x) == pytest.approx(base.problem.objective_terms(x), rel=1e-12)
+
+
+@pytest.mark.parametrize("value, allowed", [
+    ("true", "must be a list of names (possibly empty): allowed values are 'flight_wrench', 'zmp', "
+             "'friction_cone', 'strength'"),
+    ('["flight"]', "allowed values are 'flight_wrench', 'zmp', 'friction_cone', 'strength', each at most once"),
+    ('["zmp", "zmp"]', "allowed values are 'flight_wrench', 'zmp', 'friction_cone', 'strength', each at most once"),
+])
+def test_a_bad_value_of_the_setting_is_refused(tmp_path, value, allowed):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'motion = "running"\n[settings]\nspeed_mps = 3.0\nsample_at_output = {value}\n')
+    shown = repr(tomllib.loads(f"v = {value}")["v"])
+    with pytest.raises(InputError) as error:
+        GaitStudy(path)
+    assert str(error.value) == f"{path}: settings.sample_at_output = {shown}: {allowed}"
