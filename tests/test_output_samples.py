@@ -12,6 +12,7 @@ import pytest
 from drake_runner.case import case_from_dict
 from drake_runner.constants import OUTPUT_RATE_HZ
 from drake_runner.constraints.limits import TorqueLimits
+from drake_runner.dynamics.grid_evaluator import GridEvaluator
 from drake_runner.errors import InputError
 from drake_runner.gait.spec import OUTPUT_FAMILIES
 from drake_runner.motion.grid import TimeGrid, output_times
@@ -103,3 +104,27 @@ def test_a_bad_value_of_the_setting_is_refused(tmp_path, value, allowed):
     with pytest.raises(InputError) as error:
         GaitStudy(path)
     assert str(error.value) == f"{path}: settings.sample_at_output = {shown}: {allowed}"
+
+
+@pytest.mark.parametrize("derivatives", ["autodiff", "analytic"])
+def test_output_samples_evaluate_the_ground_wrench_only_and_exactly(studies, derivatives):
+    """Without strength rows an output sample's families read only the ground wrench: its values
+    and Jacobian equal the full evaluation's, the other channels are NaN with zero derivatives."""
+    study = studies[("zmp",)]
+    ev = study.problem.evaluator
+    ev.derivatives = derivatives
+    x = study.initial_guess()
+    layout = ev.dynamics.layout
+    wrench = np.zeros(layout.size, bool)
+    for name in ("base_residual", "grf_force_W", "grf_moment_O_W"):
+        wrench[layout.slices[name]] = True
+    assert ev.wrench_samples == set(ev.grid.output_samples.tolist()) and ev.wrench_samples
+    assert not studies[OUTPUT_FAMILIES].problem.evaluator.wrench_samples
+    for k in list(ev.grid.output_samples[:2]) + list(ev.grid.output_samples[-2:]):
+        idx = ev.sample_variables(k)
+        y, J = ev.sample(int(k), x[idx], True)
+        full = GridEvaluator(ev.dynamics, ev.motion, ev.grid, ev.active, ev.q_fixed, ev.support_bodies, derivatives)
+        y_full, J_full = full.sample(int(k), x[idx], True)
+        assert np.all(np.isnan(y[~wrench])) and not np.any(J[~wrench])
+        np.testing.assert_array_equal(y[wrench], y_full[wrench])
+        np.testing.assert_allclose(J[wrench], J_full[wrench], rtol=0, atol=1e-9 * np.abs(J_full).max())

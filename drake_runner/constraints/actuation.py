@@ -4,12 +4,12 @@ of its grid samples (``Actuation.samples``), and the strength limits |a_k| ≤ 1
 the measured, angle- and velocity-dependent torque limits).
 
 The torque rate τ̇ (the tendon's stretch rate) is the finite difference of the torques at those
-samples: central, τ̇_k = (τ_{k+1} − τ_{k−1}) / (t_{k+1} − t_{k−1}), and one-sided at the ends of the grid and
-beside a strike (where the ground reaction, hence the torque, steps). So sample k's activation
-depends on its own state (q, q̇: the control points x_k) and on the torques of at most three
-samples (its ``stencil``). The IPOPT transcription gives the torques variables and evaluates the
-activations from them (no dynamics: cheap rows and costs); the plain form and the reports take
-the torques from the dynamics at x.
+samples: central over consecutive ones, τ̇_k = (τ_{k+1} − τ_{k−1}) / (t_{k+1} − t_{k−1}), and
+one-sided at the ends of the grid and beside a strike (where the ground reaction, hence the
+torque, steps). So sample k's activation depends on its own state (q, q̇: the control points x_k)
+and on the torques of at most three samples (its ``stencil``). The IPOPT transcription gives the
+torques variables and evaluates the activations from them (no dynamics: cheap rows and costs);
+the plain form and the reports take the torques from the dynamics at x.
 """
 
 from __future__ import annotations

@@ -45,6 +45,6 @@ class ActivationEffort:
             if with_gradient:
                 g[idx] += 2.0 * w * (a @ da_dx)
                 nb = len(a)
-                for i, j in enumerate(window):
-                    g[evaluator.sample_variables(int(j))] += 2.0 * w * (a @ da_dtau[:, i * nb:(i + 1) * nb]) @ dtaus[int(j)]
+                for i, j in enumerate(map(int, window)):
+                    g[evaluator.sample_variables(j)] += 2.0 * w * (a @ da_dtau[:, i * nb:(i + 1) * nb]) @ dtaus[j]
         return f, g

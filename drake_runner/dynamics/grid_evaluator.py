@@ -32,7 +32,7 @@ import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from drake_runner.errors import InputError
-from drake_runner.dynamics.whole_body import WholeBodyDynamics
+from drake_runner.dynamics.whole_body import WRENCH_CHANNELS, WholeBodyDynamics
 from drake_runner.motion.bspline import BsplineMotion
 from drake_runner.motion.grid import TimeGrid
 
@@ -53,9 +53,16 @@ class GridValues:
 class GridEvaluator:
     def __init__(self, dynamics: WholeBodyDynamics, motion: BsplineMotion, grid: TimeGrid,
                  active_indices: np.ndarray, q_fixed: np.ndarray, support_bodies: list[str | None],
-                 derivatives: str = DEFAULT_DERIVATIVES):
+                 derivatives: str = DEFAULT_DERIVATIVES, wrench_samples=()):
+        """``wrench_samples``: samples whose constraints read only the ground wrench
+        (``WRENCH_CHANNELS``): there the other channels are NaN with zero derivatives, and the
+        AutoDiff backend skips computing them (output samples without strength rows)."""
         if len(support_bodies) != grid.num_samples:
             raise ValueError("support_bodies needs one entry per grid sample")
+        self.wrench_samples = frozenset(map(int, wrench_samples))
+        layout = dynamics.layout
+        self._wrench_rows = np.concatenate([np.arange(layout.slices[n].start, layout.slices[n].stop)
+                                            for n in WRENCH_CHANNELS])
         self._analytic = None
         self.dynamics = dynamics
         self.motion = motion
@@ -148,20 +155,32 @@ class GridEvaluator:
             full = self.q_fixed.copy() if s == 0 else np.zeros_like(self.q_fixed)
             full[self.active] = P @ B[k]
             state.append(full)
-        body = self.support_bodies[k]
+        body, wrench_only = self.support_bodies[k], k in self.wrench_samples
         if self._derivatives == "analytic":
             y, G = self._analytic.evaluate(*state, body, with_jacobian)
-            J = None if G is None else self._chain_rule(k, G)
         elif not with_jacobian:
-            y, J = self.dynamics.evaluate(*state, body), None
+            y, G = self.dynamics.evaluate(*state, body, wrench_only), None
         else:
             args = [InitializeAutoDiff(z, seed).reshape(-1) for z, seed in zip(state, self._seed)]
-            out = self.dynamics.evaluate(*args, body)
-            y = ExtractValue(out).reshape(-1)
-            J = self._chain_rule(k, ExtractGradient(out))
+            out = self.dynamics.evaluate(*args, body, wrench_only)
+            y, G = ExtractValue(out).reshape(-1), ExtractGradient(out)
+        if wrench_only:
+            y, G = self._wrench_only(y, G)
+        J = None if G is None else self._chain_rule(k, G)
         self._cache[k] = (x_k.copy(), y, J)
         self.dynamics_time_s += time.perf_counter() - started
         return y, J
+
+    def _wrench_only(self, y: np.ndarray, G: np.ndarray | None):
+        """y with NaN outside the wrench channels, G with zero rows there."""
+        rows = self._wrench_rows
+        y_out = np.full_like(y, np.nan)
+        y_out[rows] = y[rows]
+        if G is None:
+            return y_out, None
+        G_out = np.zeros_like(G)
+        G_out[rows] = G[rows]
+        return y_out, G_out
 
     def _chain_rule(self, k: int, G: np.ndarray) -> np.ndarray:
         """∂y/∂x_k from G = ∂y/∂(q_a, v_a, v̇_a) (size × 3·na) through sample k's basis rows."""

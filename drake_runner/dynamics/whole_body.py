@@ -54,6 +54,7 @@ from pydrake.multibody.tree import MultibodyForces_
 from drake_runner.dynamics.loads import PointLoad
 
 BASE_JOINT_NAMES = ("base_x", "base_y", "base_z", "base_yaw", "base_pitch", "base_roll")
+WRENCH_CHANNELS = ("base_residual", "grf_force_W", "grf_moment_O_W")   # step 1's channels (``wrench_only``)
 EPS_NM = 1e-6   # N·m: smoothing of the lever rule's ZMP distances (CoP-moment form)
 
 
@@ -229,12 +230,13 @@ class WholeBodyDynamics:
         self._models = {float: _ScalarModel(plant, loads, points, float),
                         AutoDiffXd: _ScalarModel(plant.ToAutoDiffXd(), loads, points, AutoDiffXd)}
 
-    def evaluate(self, q, v, vdot, support: Support):
+    def evaluate(self, q, v, vdot, support: Support, wrench_only: bool = False):
         """The packed per-sample vector (``self.layout``) at state (q, v) and accelerations v̇.
 
         ``support`` receives the ground reaction: a body name, a ``SharedSupport`` (double
         support), or ``None`` for flight (no ground reaction). Arrays of AutoDiffXd give AutoDiffXd
-        results with the same derivative directions."""
+        results with the same derivative directions. ``wrench_only``: only the channels of
+        ``WRENCH_CHANNELS`` (step 1), the others NaN (without derivatives)."""
         scalar = AutoDiffXd if np.asarray(q).dtype == object else float
         vdot_in = vdot
         m = self._models[scalar]
@@ -275,6 +277,8 @@ class WholeBodyDynamics:
         p_WP = m.rotation_joints[-1].frame_on_child().CalcPoseInWorld(context).translation()
         M_O = M_P + _cross(p_WP.reshape(3, 1), f_W.reshape(3, 1)).reshape(3)
 
+        if wrench_only:
+            return self._wrench_pack(tau0[0:6], f_W, M_O)
         # Step 2: apply it to the supporting foot (or feet) and recover the joint torques.
         one, none = tau0[0] * 0.0 + 1.0, tau0[0] * 0.0
         if support is None:
@@ -308,6 +312,15 @@ class WholeBodyDynamics:
             r = zF - p_W * f_W[2]
             dist.append(np.sqrt(r @ r + EPS_NM ** 2))
         return dist[1] / (dist[0] + dist[1])
+
+    def _wrench_pack(self, base_residual, f_W, M_O):
+        """The packed vector with the ground-wrench channels only, NaN elsewhere."""
+        out = np.full(self.layout.size, np.nan, dtype=f_W.dtype)
+        if f_W.dtype == object:
+            out[:] = [AutoDiffXd(np.nan)] * self.layout.size
+        for name, value in zip(WRENCH_CHANNELS, (base_residual, f_W, M_O)):
+            out[self.layout.slices[name]] = value
+        return out
 
     def _pack(self, m: _ScalarModel, context, state, tau, base_residual, f_W, M_O, shares):
         p_WQ = np.empty((m.num_points, 3), dtype=tau.dtype)

@@ -156,7 +156,10 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
     strength_samples = grid.base_samples if "strength" not in disc.at_output else np.arange(grid.num_samples)
 
     active = model.active_indices(spec.freeze_set)
-    evaluator = GridEvaluator(dynamics, motion, grid, active, model.q_neutral(spec.freeze_set), schedule.supports)
+    # Without strength rows there, the output samples' families read the ground wrench only.
+    wrench_samples = grid.output_samples if "strength" not in disc.at_output else ()
+    evaluator = GridEvaluator(dynamics, motion, grid, active, model.q_neutral(spec.freeze_set), schedule.supports,
+                              wrench_samples=wrench_samples)
     weight_N = supported_weight_N(model.total_mass_kg, loads)
     actuation = (None if model.actuators is None
                  else Actuation.on(model.actuators, evaluator, strength_samples, schedule.strike_samples,

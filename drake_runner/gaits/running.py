@@ -78,7 +78,7 @@ class RunningSettings:
     turn: str = choice("left", choices=("left", "right"))          # counter-clockwise or clockwise around the marker
     friction_coefficient: float = number(0.8, lo=0.0, hi=2.0, lo_open=True)
     clearance_m: float = number(1e-3, lo=0.0, hi=0.1, unit="m")    # ε of thesis Eq 7.24
-    flight_wrench_tolerance_bw: float = number(0.05, lo=0.0, hi=1.0)   # each flight wrench component (BW) between knots
+    flight_wrench_tolerance_bw: float = number(0.05, lo=0.0, hi=1.0)   # per wrench component (BW), between knots
     contact_sag_m: float = number(2e-3, lo=0.0, hi=0.02, unit="m")  # contacting points may dip this far between knots
     effort: str = choice("auto", choices=EFFORTS)    # auto: Σ a² (activation) with measured strength, else Σ τ² (Eq 7.17a)
     stance: str = choice("flat", choices=tuple(STANCES))           # the stance foot's contact sequence
