@@ -17,6 +17,7 @@ from drake_runner.errors import InputError
 from drake_runner.gait.spec import OUTPUT_FAMILIES
 from drake_runner.motion.grid import TimeGrid, output_times
 from drake_runner.study import GaitStudy
+from drake_runner.transcription import transcribe
 
 FAMILY_GROUPS = {"flight_wrench": "zero ground wrench in flight", "zmp": "ZMP in support region",
                  "friction_cone": "unilateral contact and friction cone"}
@@ -108,23 +109,43 @@ def test_a_bad_value_of_the_setting_is_refused(tmp_path, value, allowed):
 
 @pytest.mark.parametrize("derivatives", ["autodiff", "analytic"])
 def test_output_samples_evaluate_the_ground_wrench_only_and_exactly(studies, derivatives):
-    """Without strength rows an output sample's families read only the ground wrench: its values
-    and Jacobian equal the full evaluation's, the other channels are NaN with zero derivatives."""
-    study = studies[("zmp",)]
-    ev = study.problem.evaluator
-    ev.derivatives = derivatives
-    x = study.initial_guess()
-    layout = ev.dynamics.layout
-    wrench = np.zeros(layout.size, bool)
-    for name in ("base_residual", "grf_force_W", "grf_moment_O_W"):
-        wrench[layout.slices[name]] = True
-    assert ev.wrench_samples == set(ev.grid.output_samples.tolist()) and ev.wrench_samples
-    assert not studies[OUTPUT_FAMILIES].problem.evaluator.wrench_samples
-    for k in list(ev.grid.output_samples[:2]) + list(ev.grid.output_samples[-2:]):
-        idx = ev.sample_variables(k)
-        y, J = ev.sample(int(k), x[idx], True)
+    """Without strength rows an output sample's families read only the ground wrench, so the
+    evaluator computes nothing else there (the other channels zero): the wrench and every
+    family's rows and Jacobians equal those of the full evaluation."""
+    for names in [("flight_wrench", "zmp", "friction_cone"), ("flight_wrench",)]:
+        study = _study(names) if names not in studies else studies[names]
+        ev = study.problem.evaluator
+        ev.derivatives = derivatives
         full = GridEvaluator(ev.dynamics, ev.motion, ev.grid, ev.active, ev.q_fixed, ev.support_bodies, derivatives)
-        y_full, J_full = full.sample(int(k), x[idx], True)
-        assert np.all(np.isnan(y[~wrench])) and not np.any(J[~wrench])
-        np.testing.assert_array_equal(y[wrench], y_full[wrench])
-        np.testing.assert_allclose(J[wrench], J_full[wrench], rtol=0, atol=1e-9 * np.abs(J_full).max())
+        x = study.initial_guess()
+        layout = ev.dynamics.layout
+        wrench = np.zeros(layout.size, bool)
+        for name in ("base_residual", "grf_force_W", "grf_moment_O_W"):
+            wrench[layout.slices[name]] = True
+        assert ev.wrench_samples == set(ev.grid.output_samples.tolist()) and ev.wrench_samples
+        families = [c for c in study.problem.path_constraints if set(c.samples.tolist()) & ev.wrench_samples]
+        assert {c.group for c in families} == {FAMILY_GROUPS[n] for n in names}
+        for k in map(int, ev.grid.output_samples):
+            idx = ev.sample_variables(k)
+            y, J = ev.sample(k, x[idx], True)
+            y_full, J_full = full.sample(k, x[idx], True)
+            assert not np.any(y[~wrench]) and not np.any(J[~wrench])
+            np.testing.assert_array_equal(y[wrench], y_full[wrench])
+            np.testing.assert_array_equal(J[wrench], J_full[wrench])
+            for c in families:
+                if k in set(c.samples.tolist()):
+                    rows, rows_J = c.sample_rows(ev, k, x[idx], True)
+                    rows_full, rows_J_full = c.sample_rows(full, k, x[idx], True)
+                    np.testing.assert_array_equal(rows, rows_full)
+                    np.testing.assert_array_equal(rows_J, rows_J_full)
+    assert not studies[OUTPUT_FAMILIES].problem.evaluator.wrench_samples
+
+
+def test_the_program_with_output_samples_is_finite_at_the_cold_start(studies):
+    """Every constraint and cost of the IPOPT program, at the start it is given, is a number."""
+    study = studies[("zmp",)]
+    prog, _ = transcribe(study.problem, "ipopt", x0=study.initial_guess())
+    z = prog.initial_guess()
+    for b in list(prog.GetAllConstraints()) + list(prog.GetAllCosts()):
+        value = b.evaluator().Eval(z[prog.FindDecisionVariableIndices(b.variables())])
+        assert np.all(np.isfinite(value)), b.evaluator().get_description()

@@ -55,8 +55,9 @@ class GridEvaluator:
                  active_indices: np.ndarray, q_fixed: np.ndarray, support_bodies: list[str | None],
                  derivatives: str = DEFAULT_DERIVATIVES, wrench_samples=()):
         """``wrench_samples``: samples whose constraints read only the ground wrench
-        (``WRENCH_CHANNELS``): there the other channels are NaN with zero derivatives, and the
-        AutoDiff backend skips computing them (output samples without strength rows)."""
+        (``WRENCH_CHANNELS``; output samples without strength rows): there the other channels are
+        zero with zero derivatives, and the AutoDiff backend skips computing them. (Zero, not NaN:
+        a linear family's rows A·y multiply every channel, by zero where they do not read it.)"""
         if len(support_bodies) != grid.num_samples:
             raise ValueError("support_bodies needs one entry per grid sample")
         self.wrench_samples = frozenset(map(int, wrench_samples))
@@ -172,9 +173,9 @@ class GridEvaluator:
         return y, J
 
     def _wrench_only(self, y: np.ndarray, G: np.ndarray | None):
-        """y with NaN outside the wrench channels, G with zero rows there."""
+        """y and G with zero rows outside the wrench channels."""
         rows = self._wrench_rows
-        y_out = np.full_like(y, np.nan)
+        y_out = np.zeros_like(y)
         y_out[rows] = y[rows]
         if G is None:
             return y_out, None

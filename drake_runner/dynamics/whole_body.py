@@ -236,7 +236,7 @@ class WholeBodyDynamics:
         ``support`` receives the ground reaction: a body name, a ``SharedSupport`` (double
         support), or ``None`` for flight (no ground reaction). Arrays of AutoDiffXd give AutoDiffXd
         results with the same derivative directions. ``wrench_only``: only the channels of
-        ``WRENCH_CHANNELS`` (step 1), the others NaN (without derivatives)."""
+        ``WRENCH_CHANNELS`` (step 1), the others zero (without derivatives)."""
         scalar = AutoDiffXd if np.asarray(q).dtype == object else float
         vdot_in = vdot
         m = self._models[scalar]
@@ -314,10 +314,10 @@ class WholeBodyDynamics:
         return dist[1] / (dist[0] + dist[1])
 
     def _wrench_pack(self, base_residual, f_W, M_O):
-        """The packed vector with the ground-wrench channels only, NaN elsewhere."""
-        out = np.full(self.layout.size, np.nan, dtype=f_W.dtype)
+        """The packed vector with the ground-wrench channels only, zero elsewhere."""
+        out = np.zeros(self.layout.size, dtype=f_W.dtype)
         if f_W.dtype == object:
-            out[:] = [AutoDiffXd(np.nan)] * self.layout.size
+            out[:] = [AutoDiffXd(0.0)] * self.layout.size
         for name, value in zip(WRENCH_CHANNELS, (base_residual, f_W, M_O)):
             out[self.layout.slices[name]] = value
         return out
