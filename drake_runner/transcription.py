@@ -288,10 +288,10 @@ def add_torque_variables(prog, evaluator: GridEvaluator, x_vars, limits: TorqueL
 def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, efforts: list, objective_scale: float,
                   x0: np.ndarray | None, patterns: dict, limits: bool = True,
                   scales: ScaleVariables | None = None) -> None:
-    """The body's torques as variables u_k = τ_k(x)/100 N·m at every sample (``_add_output_variables``),
-    the torque effort a quadratic in them, and the activations as variables too: at sample k,
-    α_k with the rows a_k(x_k, u_window) − α_k = 0 (``constraints.actuation``: from x_k and the
-    torque variables of its window, no dynamics). With ``limits`` the strength limits are the
+    """The body's torques as variables u_k = τ_k(x)/100 N·m at the actuation's samples
+    (``_add_output_variables``), the torque effort a quadratic in them, and the activations as
+    variables too: at sample k, α_k with the rows a_k(x_k, u_window) − α_k = 0
+    (``constraints.actuation``: from x_k and the torque variables of its window, no dynamics). With ``limits`` the strength limits are the
     bounds −1 ≤ α_k ≤ 1 (with ``scales``: the linear rows α_k − G s ≤ 0 ≤ α_k + G s, each DOF's
     limit its group's s_g); the activation effort's term w·|α_k|² is a quadratic cost
     (``costs.activation``). IPOPT so meets strength as bounds (no slacks) and the effort without a
@@ -302,20 +302,20 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
     c2 = sum(e.weight * e.c2 for e in torque_efforts) if torque_efforts else np.zeros(tau.stop - tau.start)
     unit = TORQUE_SCALE_NM
     box = actuation.torque_box_Nm / unit
-    us = []
-    for k in range(actuation.num_samples):
+    us = {}
+    for k in map(int, actuation.samples):
         def torques(x_k, jac, k=k):
             y, dy = evaluator.sample(k, x_k, jac)
             return y[channels] / unit, (dy[channels] / unit if jac else None)
 
         q_diag = 2.0 * objective_scale * evaluator.grid.weights_s[k] * c2[channels - tau.start] * unit ** 2
-        us.append(_add_output_variables(prog, evaluator, x_vars, k, torques, -box, box, q_diag, x0,
-                                        "joint torque", TorqueEffort.name, patterns))
+        us[k] = _add_output_variables(prog, evaluator, x_vars, k, torques, -box, box, q_diag, x0,
+                                      "joint torque", TorqueEffort.name, patterns)
     weights = {k: w for e in efforts if isinstance(e, ActivationEffort) for k, w in e.terms(evaluator)}
     nb = len(channels)
     G = None if scales is None else scales.matrix(channels, tau.start)
     tau0 = None if x0 is None else actuation.torques(np.asarray(x0, float))
-    for k in range(actuation.num_samples):
+    for k in map(int, actuation.samples):
         w = weights.get(k, 0.0)
         if not limits and w == 0.0:
             continue
@@ -337,7 +337,7 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
             a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:ncol].reshape(len(window), nb) * unit, jac)
             return a - z[ncol:], (np.hstack([da_dx, da_dtau * unit, -np.eye(nb)]) if jac else None)
 
-        variables = np.r_[x_vars[columns], np.concatenate([us[j] for j in window]), alpha]
+        variables = np.r_[x_vars[columns], np.concatenate([us[int(j)] for j in window]), alpha]
         binding = prog.AddConstraint(_drake_function(rows), np.zeros(nb), np.zeros(nb), variables,
                                      description=f"{at}: activation variables")
         binding.evaluator().SetGradientSparsityPattern(_activation_pattern(actuation, k, nx, len(window))
