@@ -9,8 +9,9 @@ The relaxed point (the kinematic warm-up, then the stage with the strength limit
 solved by this checkout and saved to ``--relaxed`` unless that file exists; then the
 ``optimal`` stage runs from it once per checkout (this one, then each ``--against`` directory,
 e.g. a ``git worktree`` of an older commit), each in its own process with that checkout first on
-``PYTHONPATH`` (``--parallel``: all at once, else one after the other). ``--ipopt`` adds raw
-IPOPT options to every run. Prints one row per checkout (wall time, IPOPT iterations,
+``PYTHONPATH`` (``--parallel``: all at once, else one after the other); the case file must be one
+every checkout reads. ``--ipopt`` adds raw IPOPT options to every run (e.g.
+``--ipopt output_file=ipopt.log --ipopt file_print_level=5`` keeps IPOPT's iteration log). Prints one row per checkout (wall time, IPOPT iterations,
 evaluations, objective, worst violation, converged) and ends with one JSON line.
 """
 
