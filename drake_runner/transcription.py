@@ -315,6 +315,7 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
     nb = len(channels)
     G = None if scales is None else scales.matrix(channels, tau.start)
     tau0 = None if x0 is None else actuation.torques(np.asarray(x0, float))
+    minus_eye = -np.eye(nb)                          # ∂(a − α)/∂α, the same at every sample
     for k in map(int, actuation.samples):
         w = weights.get(k, 0.0)
         if not limits and w == 0.0:
@@ -335,7 +336,7 @@ def add_actuation(prog, evaluator: GridEvaluator, x_vars, actuation: Actuation, 
 
         def rows(z, jac, k=k, window=window, nx=nx, ncol=ncol):
             a, da_dx, da_dtau = actuation.activation(k, z[:nx], z[nx:ncol].reshape(len(window), nb) * unit, jac)
-            return a - z[ncol:], (np.hstack([da_dx, da_dtau * unit, -np.eye(nb)]) if jac else None)
+            return a - z[ncol:], (np.hstack([da_dx, da_dtau * unit, minus_eye]) if jac else None)
 
         variables = np.r_[x_vars[columns], np.concatenate([us[int(j)] for j in window]), alpha]
         binding = prog.AddConstraint(_drake_function(rows), np.zeros(nb), np.zeros(nb), variables,
