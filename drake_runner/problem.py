@@ -66,6 +66,7 @@ class PredictionProblem:
     objective_scale: float = 1.0                                  # solver sees goals × this
     limit_scale: LimitScale | None = None                         # torque limits × a variable (strength)
     strength: StrengthLimits | None = None                        # measured torque limits (torque generators)
+    final_stage: tuple[GridConstraint, ...] = ()                  # path constraints a cold start imposes last
     # what the transcription keeps between programs built from this problem (sparsity patterns)
     transcription_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -105,9 +106,12 @@ class PredictionProblem:
                                                     spec.num_groups)
 
     def relaxed(self) -> "PredictionProblem":
-        """This problem with its measured strength limits not enforced (their torque box stays):
-        the cold start's first dynamic stage, from which the limits are then imposed."""
-        relaxed = dataclasses.replace(self, strength=StrengthLimits(self.strength.actuation, enforced=False))
+        """This problem with its measured strength limits not enforced (their torque box stays) and
+        without its ``final_stage`` constraints: the cold start's first dynamic stage, from which
+        the limits and those constraints are then imposed."""
+        kept = [c for c in self.path_constraints if not any(c is f for f in self.final_stage)]
+        relaxed = dataclasses.replace(self, path_constraints=kept,
+                                      strength=StrengthLimits(self.strength.actuation, enforced=False))
         relaxed.transcription_cache = self.transcription_cache
         return relaxed
 

@@ -149,6 +149,23 @@ def test_each_foot_is_pushed_under_itself_in_double_support(run):
         assert worst < 0.04, f"{body}: centre of pressure outside its foot by {worst:.4f} BW·m"
 
 
+def test_the_front_foot_loads_from_zero_at_heel_strike(run):
+    """At each heel strike (t = 0 and T, 250 Hz) the striking foot carries at most 0.02 BW and the
+    rear foot the rest; through double support its load then rises without a step (at most
+    0.25 BW from one 4 ms sample to the next): the load passes from foot to foot, not at once (the
+    paper's ZMP leaps to the front heel). Measured 0.001 BW at both strikes and steps of at most
+    0.19 BW (1.2 m/s, 2026-12-25); the 1.3 m/s person walk of 2026-12-24 put 0.94 BW on the front
+    heel at once."""
+    study, sol = run
+    t_ds, _, T = study.gait.timing.phase_boundaries_s()
+    fz = sol.grf_feet_N[:, [2, 5]] / _body_weight_N(study)
+    for t_strike, front, rear in ((0.0, 0, 1), (T, 1, 0)):
+        k = int(np.argmin(np.abs(sol.t_s - t_strike)))
+        assert fz[k, front] <= 0.02 and fz[k, rear] > 0.8, (t_strike, fz[k])
+        double = np.flatnonzero((sol.t_s >= t_strike - 1e-9) & (sol.t_s <= t_strike + t_ds + 1e-9))
+        assert np.diff(fz[double, front]).max() < 0.25, (t_strike, np.diff(fz[double, front]).max())
+
+
 def test_stance_foot_stays_put_and_nothing_goes_below_ground(run):
     """The stance foot's heel centre stays on its print through double and rear-foot support
     (within the between-knot band plus interpolation); every clearance row holds at the grid

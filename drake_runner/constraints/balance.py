@@ -21,10 +21,10 @@ from drake_runner.dynamics.whole_body import SampleLayout
 from drake_runner.ground import GroundPlane
 
 
-def zmp_in_polygon(layout: SampleLayout, polygons_W: dict[int, np.ndarray],
-                   body_weight_N: float, ground: GroundPlane | None = None) -> LinearGridConstraint:
+def zmp_in_polygon(layout: SampleLayout, polygons_W: dict[int, np.ndarray], body_weight_N: float,
+                   ground: GroundPlane | None = None, group: str = "ZMP in support region") -> LinearGridConstraint:
     """ZMP inside ``polygons_W[k]`` (vertices (n, 2), x, y, counter-clockwise) at sample k, on
-    ``ground`` (default level). Rows are scaled to body weights × metres."""
+    ``ground`` (default level), rows named ``group``. Rows are scaled to body weights × metres."""
     F, M = layout.slices["grf_force_W"], layout.slices["grf_moment_O_W"]
     ground = GroundPlane() if ground is None else ground
     n_W, h = ground.normal_W, ground.offset_m
@@ -49,7 +49,7 @@ def zmp_in_polygon(layout: SampleLayout, polygons_W: dict[int, np.ndarray],
         lo[k] = np.zeros(len(rows))
         hi[k] = np.full(len(rows), np.inf)
         labels[k] = [f"ZMP inside support edge {a}" for a in range(len(rows))]
-    return LinearGridConstraint("ZMP in support region", sorted(polygons_W), A, b, lo, hi, labels,
+    return LinearGridConstraint(group, sorted(polygons_W), A, b, lo, hi, labels,
                                 scale=1.0 / body_weight_N)
 
 

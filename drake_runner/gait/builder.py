@@ -40,6 +40,7 @@ BASE_RANGE = {"base_y": (-0.3, 0.3), "base_z": (0.5, 1.4), "base_yaw": (-0.8, 0.
               "base_pitch": (-0.8, 0.8), "base_roll": (-0.6, 0.6)}
 CONTACT_GROUP = "foot contact (placement and no slip)"
 CLEARANCE_GROUP = "ground penetration and clearance"
+START_ZMP_GROUP = "ZMP where a support takes over (heel strike)"
 NUM_BASE = 6   # the virtual base's coordinates come first
 KINEMATIC_GROUPS = (CONTACT_GROUP, CLEARANCE_GROUP)
 C1_SAMPLE_GAP_S = STRIKE_GAP_S / 10   # at a double knot t, the sample t − this ends the phase before it
@@ -174,7 +175,8 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
     ]
     if actuation is None:   # the constant limits of a table; a measured set's limits are the actuators'
         constraints.append(torque_limits(layout, model, strength_samples))
-    constraints = [c for c in constraints if len(c.samples)]
+    at_start = zmp_in_polygon(layout, schedule.start_polygons, weight_N, spec.ground, START_ZMP_GROUP)
+    constraints = [c for c in constraints + [at_start] if len(c.samples)]
     for recipe in spec.constraints:
         constraints += recipe(context)
     goals = [g for recipe in spec.goals for g in recipe(context)]
@@ -186,7 +188,8 @@ def build_gait(spec: GaitSpec, model: HumanModel, loads: list[PointLoad] = ()) -
         linear += recipe(context)
     lower, upper, labels = variable_bounds(model, active, spec, disc.num_control_points)
     problem = PredictionProblem(evaluator, goals, constraints, linear, lower, upper, labels, spec.objective_scale,
-                                strength=None if actuation is None else StrengthLimits(actuation))
+                                strength=None if actuation is None else StrengthLimits(actuation),
+                                final_stage=(at_start,) if len(at_start.samples) else ())
     return BuiltGait(spec, problem, model, loads, schedule)
 
 

@@ -14,6 +14,9 @@ Rules, the same for every gait:
   when, through the end-state map, it was swinging at the end. Its no-slip rows hold there (or at
   every knot with ``no_slip = "all"``); within ``STRIKE_GAP_S`` before a strike it gets no
   clearance rows (it is about to touch down).
+- A phase with a start region (``Phase.zmp_region_at_start_W``) holds the ZMP there too at its first
+  sample (``start_polygons``: the region where the ground reaction takes over from the phase
+  before; the cold start imposes it with the strength limits, after its relaxed stage).
 - An output sample (``TimeGrid.output_samples``) carries only the ground-reaction families named
   in ``at_output`` (``OUTPUT_FAMILIES``: "flight_wrench", "zmp", "friction_cone"), no foot rows.
 - With an end-state map the end sample and the start sample are tied: a foot at the end whose
@@ -64,6 +67,7 @@ class ContactSchedule:
     contact_rows: dict[int, list[Row]] = field(default_factory=dict)
     clearance_rows: dict[int, list[Row]] = field(default_factory=dict)
     polygons: dict[int, np.ndarray] = field(default_factory=dict)
+    start_polygons: dict[int, np.ndarray] = field(default_factory=dict)   # a phase's start region, at its first sample
     support_samples: list[int] = field(default_factory=list)
     flight_tolerance_bw: dict[int, float] = field(default_factory=dict)
     supports: list[Support] = field(default_factory=list)
@@ -90,9 +94,12 @@ class ContactSchedule:
         approaching = strike_times + [(images[side], bounds[-1]) for side in start_strikes]   # incl. at the end
         output_samples = set(map(int, output_samples))
         for k, t in enumerate(times_s):
-            later = spec.phases[phase_index(bounds, t)]
+            i_later = phase_index(bounds, t)
+            later = spec.phases[i_later]
             earlier = spec.phases[phase_index(bounds, t, starting=False)]
             out.supports.append(later.support)
+            if later.zmp_region_at_start_W is not None and abs(t - bounds[i_later]) <= TOL_S:
+                out.start_polygons[k] = later.zmp_region_at_start_W
             if k in output_samples:
                 if later.support is None and "flight_wrench" in at_output:
                     out.flight_tolerance_bw[k] = policy.flight_tolerance_bw

@@ -73,7 +73,8 @@ class Phase:
     flight, the ground wrench is zero); ``zmp_region_W``: (n, 2) counter-clockwise polygon, in the
     ground plane's x, y, that holds the ZMP (None in flight), at the phase's samples and, with
     ``zmp_region_at_end``, also at the boundary where it ends (by default the next phase's region
-    holds there)."""
+    holds there); ``zmp_region_at_start_W``, if given, holds the ZMP at the phase's first sample
+    too (where the ground reaction takes over from the phase before)."""
 
     name: str
     duration_s: float
@@ -81,6 +82,7 @@ class Phase:
     support: Support = None
     zmp_region_W: np.ndarray | None = None
     zmp_region_at_end: bool = False
+    zmp_region_at_start_W: np.ndarray | None = None
 
     def __post_init__(self):
         if sorted(f.side for f in self.feet) != sorted(SIDES):

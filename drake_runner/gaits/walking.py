@@ -10,6 +10,9 @@ Fig 4), with the timing of ``WalkingTiming``:
   ZMP between A = left toe centre and B = right heel centre), each share pushing on its own foot
   (``dynamics.whole_body``; not at the ZMP, as Eqs 23-24 would have it); the ZMP lies in the hull of the front foot's
   rear half (heel rocker) and the rear foot's ball-to-toe area (toe rocker): Fig 5's dashed area.
+  At the strike itself (``strike_unloaded``, the default) the ZMP is still under the rear forefoot,
+  where single support left it: the front foot takes its load from zero, as a walker's does, not
+  at once (the paper's ZMP leaps to the front heel: the GRF then jumps at heel strike).
 - rear-foot single support [t_ds, t_rf]: the right foot flat (heel, ball and toes down), the ZMP
   in the whole foot; the left leg swings.
 - forefoot single support [t_rf, T]: the right forefoot flat (ball line and toes down), the rear
@@ -69,6 +72,7 @@ class WalkingSettings:
     hip_radius_m: float = number(0.06, lo=0.0, hi=0.3, unit="m")
     arm_leg_coupling: bool = flag(True)                                  # Eq 31
     periodic_accelerations: bool = flag(False)   # q̈(T) = mirror(q̈(0)) too: GRF and ZMP continuous across heel strike
+    strike_unloaded: bool = flag(True)           # the ZMP at heel strike under the rear forefoot: the front foot loads from zero
     num_control_points: int = integer(6, minimum=6, maximum=MAX_CONTROL_POINTS)                      # per DOF (the paper's); one cubic span per phase
     points_per_interval: int = integer(3, minimum=0, maximum=MAX_POINTS_PER_INTERVAL)
     sample_at_output: tuple = subset(choices=OUTPUT_FAMILIES)    # families that hold at every 250 Hz output sample too
@@ -94,7 +98,8 @@ def walking_spec(model: HumanModel, settings: WalkingSettings) -> GaitSpec:
     phases = (
         Phase("double support", t_ds, (FootState("r", "heel_hinge", right), FootState("l", "toe_hinge", left)),
               SharedSupport(a.body_name, a.p_BC, b.body_name, b.p_BC),
-              convex_hull_ccw(np.vstack([right.region("strike"), left.region("toe_off")]))),
+              convex_hull_ccw(np.vstack([right.region("strike"), left.region("toe_off")])),
+              zmp_region_at_start_W=left.region("toe_off") if settings.strike_unloaded else None),
         Phase("rear-foot support", t_rf - t_ds, (FootState("r", "flat_with_toes", right), swing), "r_rearfoot",
               right.region("mid"), zmp_region_at_end=True),     # at heel-off the ZMP may still be anywhere under the flat foot
         Phase("forefoot support", T - t_rf, (FootState("r", "forefoot_flat", right), swing), "r_forefoot",
