@@ -23,7 +23,7 @@ H = 1e-4  # control-point units (rad or m)
 COMMON = {"foot contact (placement and no slip)", "ground penetration and clearance", "ZMP in support region",
           "unilateral contact and friction cone", "joint torque limits"}
 EXPECTED_FAMILIES = {"running": COMMON | {"zero ground wrench in flight"},
-                     "walking": COMMON | {"arm-leg coupling", "self avoidance"}}
+                     "walking": COMMON | {"arm-leg coupling", "self avoidance", "ZMP where a support takes over (heel strike)"}}
 EXPECTED_GOALS = {"running": {"torque_squared", "impulse_squared"}, "walking": {"torque_squared"}}
 
 
