@@ -18,6 +18,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     [model]                            # optional
     limit_set = "anatomical"           # a set of models/limits.toml (running, upper_body, walking, anatomical); default: the gait's
     strength = "measured"              # "measured" (default) | "dynamometry" | "thesis" (Table 7.5, the seeds' cases)
+    passive = "none"                   # "none" (default) | "measured": passive joint moments (models/passive_moments.toml)
     torque_scale = 1.0                 # > 0 … 10, multiplies every torque limit
     [model.joint_limit_overrides_deg]  # joint name or Q number = [lower, upper] in DEGREES
     r_knee_flexion = [10.0, 71.0]
@@ -66,6 +67,7 @@ from drake_runner.gaits import gait
 from drake_runner.solve import SOLVERS, STAGES, SolveOptions
 from drake_runner.dynamics.grid_evaluator import DERIVATIVES
 from drake_runner.model.human import STRENGTH_SETS
+from drake_runner.model.passive import PASSIVE_SETS
 
 REFERENCE_STATURE_M = 1.77
 MAX_NAME_LENGTH = 100       # a case's name is its results directory's default name
@@ -98,6 +100,7 @@ class GaitCase:
     body_mass_kg: float | None = None
     limit_set: str = "running"
     strength: str = "measured"
+    passive: str = "none"
     torque_scale: float = 1.0
     joint_limit_overrides_deg: dict[str, tuple[float, float]] = field(default_factory=dict)
     loads: tuple[LoadSpec, ...] = ()
@@ -114,7 +117,8 @@ class GaitCase:
         """The human of this case (subject scaling, limit set, torque scale, overrides)."""
         from drake_runner.model.human import build_human
 
-        return build_human(limit_set=self.limit_set, strength=self.strength, stature_m=self.stature_m,
+        return build_human(limit_set=self.limit_set, strength=self.strength, passive=self.passive,
+                           stature_m=self.stature_m,
                            body_mass_kg=self.body_mass_kg,
                            torque_scale=self.torque_scale,
                            joint_limit_overrides=self.joint_limit_overrides_rad() or None,
@@ -155,6 +159,8 @@ class GaitCase:
             out["subject"] = subject
         out["model"] = {"limit_set": self.limit_set, "strength": self.strength, "torque_scale": self.torque_scale,
                         "joint_limit_overrides_deg": {k: list(v) for k, v in self.joint_limit_overrides_deg.items()}}
+        if self.passive != "none":
+            out["model"]["passive"] = self.passive
         out["loads"] = [{"name": s.name, "segment": s.segment, "point_m": list(s.point_m),
                          "force_N": list(s.force_N)} for s in self.loads]
         out["solver"] = {"name": self.solver.solver, "feasibility_tolerance": self.solver.feasibility_tolerance,
@@ -314,10 +320,14 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
 
     # [model]
     model = data.get("model", {})
-    c.keys(model, "model", ("limit_set", "strength", "torque_scale", "joint_limit_overrides_deg"))
+    c.keys(model, "model", ("limit_set", "strength", "passive", "torque_scale", "joint_limit_overrides_deg"))
     limit_set = c.string("model.limit_set", model.get("limit_set", entry.limit_set),
                          tuple(model_data.limit_sets_deg))
     strength = c.string("model.strength", model.get("strength", "measured"), STRENGTH_SETS)
+    passive = c.string("model.passive", model.get("passive", "none"), PASSIVE_SETS)
+    if passive != "none" and strength == "thesis":
+        c.fail("model.passive", passive, "needs a measured model.strength (strength = 'thesis' has no muscle-tendon "
+                                         "actuators)")
     torque_scale = c.number("model.torque_scale", model.get("torque_scale", 1.0), 0.0, 10.0, lo_open=True)
     overrides_raw = model.get("joint_limit_overrides_deg", {})
     if not isinstance(overrides_raw, dict):
@@ -396,5 +406,5 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
                            derivatives=derivatives)
 
     return GaitCase(settings=settings, motion=motion, name=name, description=description, stature_m=stature,
-                       body_mass_kg=mass, limit_set=limit_set, strength=strength, torque_scale=torque_scale,
+                       body_mass_kg=mass, limit_set=limit_set, strength=strength, passive=passive, torque_scale=torque_scale,
                        joint_limit_overrides_deg=overrides, loads=tuple(loads), solver=options, source=source)

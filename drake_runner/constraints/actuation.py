@@ -1,6 +1,7 @@
 """The joint torques on the grid as the output of muscle-tendon torque generators
-(``model.actuators``): the activation a_k = τ_k / T(θ_k, θ̇_k, τ_k, τ̇_k) of every body DOF at each
-of its grid samples (``Actuation.samples``), and the strength limits |a_k| ≤ 1 (−T₋ ≤ τ ≤ T₊:
+(``model.actuators``): the activation a_k = τ_m,k / T(θ_k, θ̇_k, τ_m,k, τ̇_k) of every body DOF at each
+of its grid samples (``Actuation.samples``), τ_m = τ − τ_p(θ, θ̇) the share of the torque τ that the
+passive tissue does not carry (τ_p = 0 without it; τ̇ is the rate of τ), and the strength limits |a_k| ≤ 1 (−T₋ ≤ τ ≤ T₊:
 the measured, angle- and velocity-dependent torque limits).
 
 The torque rate τ̇ (the tendon's stretch rate) is the finite difference of the torques at those
@@ -114,22 +115,27 @@ class Actuation:
         samples, weights = self.stencils[k]
         taud = sum(c * tau_window[where[int(j)]] for j, c in zip(samples, weights))
         q, qd, b0, b1 = self.state(k, x_k)
-        cap = self.actuators.capacity(q, qd, tau, taud)
+        tau_p, dp_dq, dp_dqd = self.actuators.passive_moment(q, qd)
+        tau_m = tau - tau_p
+        cap = self.actuators.capacity(q, qd, tau_m, taud)
         T = cap.blended
-        a = tau / T
+        a = tau_m / T
         if not jac:
             return a, None, None
         dT_dq, dT_dqd, dT_dtau, dT_dtaud = cap.blended_partials
         da_dT = -a / T
+        da_dtau_m = 1.0 / T + da_dT * dT_dtau
         nb, nc = len(a), len(b0)
         da_dx = np.zeros((nb, len(x_k)))
         moving = np.flatnonzero(self.active_of_dof >= 0)
         for j in moving:
             cols = slice(self.active_of_dof[j] * nc, (self.active_of_dof[j] + 1) * nc)
             da_dx[j, cols] = da_dT[j] * (dT_dq[j] * b0 + dT_dqd[j] * b1)
+            if self.actuators.passive is not None:    # through τ_m = τ − τ_p(θ, θ̇)
+                da_dx[j, cols] -= da_dtau_m[j] * (dp_dq[j] * b0 + dp_dqd[j] * b1)
         da_dtau = np.zeros((nb, nb * len(window)))
         eye = np.arange(nb)
-        da_dtau[eye, where[k] * nb + eye] += 1.0 / T + da_dT * dT_dtau
+        da_dtau[eye, where[k] * nb + eye] += da_dtau_m
         for j, c in zip(samples, weights):
             da_dtau[eye, where[int(j)] * nb + eye] += da_dT * dT_dtaud * c
         return a, da_dx, da_dtau

@@ -20,6 +20,10 @@ count the stretch twice: 0.3-0.5 rad at the ankle's limit). The capacity of each
 the torque limits are −T₋ ≤ τ ≤ T₊ and the activation is a = τ/T(τ) with the capacity of the
 torque's own sign, blended smoothly across τ = 0: T = ½(T₊ + T₋) + ½(T₊ − T₋)·tanh(τ/ε). Every
 quantity comes with its exact partial derivatives (each DOF depends on its own θ, θ̇, τ, τ̇ only).
+
+With passive tissue (``drake_runner.model.passive``: a parallel elastic element τ_p(θ, θ̇) per DOF) the
+generators produce only the rest of the joint torque, τ_m = τ − τ_p: the activation is a = τ_m/T(τ_m), the
+capacity's sign that of τ_m. The tendon's stretch rate stays τ̇ of the whole torque (see ``activation``).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_runner.model.passive import PassiveMoments
 from drake_runner.model.strength import StrengthModel
 from drake_runner.model.tendons import load_tendons
 
@@ -56,14 +61,16 @@ class Capacity:
 
 
 class JointActuators:
-    """Torque generators for the body DOFs ``dof_names`` (see the module docstring): a strength model
-    and the tendon stiffness of each DOF and torque sign (``np.inf``: rigid)."""
+    """Torque generators for the body DOFs ``dof_names`` (see the module docstring): a strength model,
+    the tendon stiffness of each DOF and torque sign (``np.inf``: rigid) and the passive tissue in parallel
+    (None: none)."""
 
     def __init__(self, strength: StrengthModel, stiffness_positive: np.ndarray, stiffness_negative: np.ndarray,
-                 name: str):
+                 name: str, passive: PassiveMoments | None = None):
         self.strength = strength
         self.dof_names = strength.dof_names
         self.name = name
+        self.passive = passive
         self.inv_k_pos = 1.0 / np.asarray(stiffness_positive, float)
         self.inv_k_neg = 1.0 / np.asarray(stiffness_negative, float)
 
@@ -106,15 +113,27 @@ class JointActuators:
         partials[2] = partials[2] + 0.5 * (Tp - Tn) * (1.0 - s ** 2) / SIGN_BLEND_NM
         return Capacity(Tp, dp, -Tn, tuple(-d for d in dn), blended, tuple(partials))
 
+    def passive_moment(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(τ_p, ∂τ_p/∂θ, ∂τ_p/∂θ̇) of the passive tissue (N·m, N·m/rad, N·m·s/rad); zeros without it."""
+        if self.passive is None:
+            zero = np.zeros(np.shape(q))
+            return zero, zero, zero
+        return self.passive.moment(q, qd)
+
     def activation(self, q, qd, tau, taud) -> np.ndarray:
-        """a = τ/T (dimensionless; |a| ≤ 1 within the torque limits)."""
-        return tau / self.capacity(q, qd, tau, taud).blended
+        """a = τ_m/T(τ_m) with τ_m = τ − τ_p the generators' share of the joint torque τ (dimensionless;
+        |a| ≤ 1 within the torque limits). The fibre velocity reads τ̇ of the whole torque: the rate of the
+        passive moment, (∂τ_p/∂θ)θ̇ + (∂τ_p/∂θ̇)θ̈, is left out of the tendon's stretch rate."""
+        tau_m = tau - self.passive_moment(q, qd)[0]
+        return tau_m / self.capacity(q, qd, tau_m, taud).blended
 
     def scaled(self, factors: np.ndarray) -> "JointActuators":
-        """These generators with every DOF's strength × ``factors`` (the per-joint strength study)."""
+        """These generators with every DOF's strength × ``factors`` (the per-joint strength study; the
+        passive tissue unchanged)."""
         with np.errstate(divide="ignore"):              # a rigid side: 1/0 = inf, its stiffness
             k_pos, k_neg = 1.0 / self.inv_k_pos, 1.0 / self.inv_k_neg
-        return JointActuators(_ScaledStrength(self.strength, np.asarray(factors, float)), k_pos, k_neg, self.name)
+        return JointActuators(_ScaledStrength(self.strength, np.asarray(factors, float)), k_pos, k_neg, self.name,
+                              self.passive)
 
 
 class _ScaledStrength:

@@ -28,6 +28,7 @@ from drake_runner.dynamics.virtual_base import add_virtual_base
 from drake_runner.dynamics.whole_body import BASE_JOINT_NAMES
 from drake_runner.errors import InputError
 from drake_runner.model.actuators import JointActuators, tendon_stiffness
+from drake_runner.model.passive import PASSIVE_SETS, passive_moments
 from drake_runner.model.anthropometry import ModelData, load_model_data
 from drake_runner.model.strength import CALIBRATIONS, Subject, measured_strength
 from drake_runner.model.mirror import mirror_map
@@ -72,6 +73,7 @@ class HumanModel:
     thesis_index: dict[str, int]  # "Q01".."Q49" -> coordinate index (= 5 + n)
     strength: str = "thesis"      # the strength set: "thesis" (constant limits, Table 7.5) or a measured one
     actuators: JointActuators | None = None   # torque generators of a measured strength set (None: thesis)
+    passive: str = "none"         # the passive joint moments of the actuators: a set of PASSIVE_SETS
     diagram: object | None = None
     _index: dict[str, int] = field(default_factory=dict, repr=False)
 
@@ -200,6 +202,7 @@ def build_human(
     with_scene_graph: bool = False,
     data: ModelData | None = None,
     strength: str = "thesis",
+    passive: str = "none",
 ) -> HumanModel:
     """Build the finalized 55-DOF human.
 
@@ -210,6 +213,8 @@ def build_human(
         ``STRENGTH_SETS`` measured in people (``models/strength_measured.toml``, scaled to this
         subject's mass and stature) acting through the tendons of ``models/tendons.toml``: the
         model's ``actuators``; tau_lower/upper are then their isometric capacity standing.
+    passive: "none" or "measured": the passive joint moments of ``models/passive_moments.toml`` in
+        parallel with the actuators (``drake_runner.model.passive``; needs a measured strength set).
     joint_limit_overrides: {"Q39" or "r_knee_flexion": (lower, upper)} in rad, after the limit set.
     with_scene_graph: also create a SceneGraph (for Meshcat); call ``model.build_diagram(meshcat)``.
     data: model data to use instead of ``models/`` (e.g. from ``load_model_data(other_dir)``).
@@ -255,12 +260,18 @@ def build_human(
     for q, i in thesis_index.items():
         lo, hi = scaled.torque_limits[q]
         tau_lower[i], tau_upper[i] = lo * torque_scale, hi * torque_scale
+    if passive not in PASSIVE_SETS:
+        raise InputError(f"passive = {passive!r}: allowed values are {', '.join(map(repr, PASSIVE_SETS))}")
+    if passive != "none" and strength == "thesis":
+        raise InputError(f"passive = {passive!r} needs a measured strength set (strength = 'thesis' has no "
+                         f"muscle-tendon actuators)")
     actuators = None
     if strength != "thesis":
         if strength not in CALIBRATIONS:
             raise InputError(f"strength = {strength!r}: allowed values are {', '.join(map(repr, STRENGTH_SETS))}")
         model_strength = measured_strength(Subject(float(scaled.total_mass_kg), float(scaled.stature_m)), strength)
-        actuators = JointActuators(model_strength, *tendon_stiffness(model_strength.dof_names), strength)
+        actuators = JointActuators(model_strength, *tendon_stiffness(model_strength.dof_names), strength,
+                                   passive_moments(passive, model_strength.dof_names))
         if torque_scale != 1.0:
             actuators = actuators.scaled(np.full(actuators.num_dofs, torque_scale))
     q_lower = np.array(plant.GetPositionLowerLimits(), dtype=float)
@@ -303,5 +314,6 @@ def build_human(
         thesis_index=thesis_index,
         strength=strength,
         actuators=actuators,
+        passive=passive,
         _index=index,
     )
