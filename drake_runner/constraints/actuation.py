@@ -1,8 +1,8 @@
 """The joint torques on the grid as the output of muscle-tendon torque generators
 (``model.actuators``): the activation a_k = τ_m,k / T(θ_k, θ̇_k, τ_m,k, τ̇_k) of every body DOF at each
 of its grid samples (``Actuation.samples``), τ_m = τ − τ_p(θ, θ̇) the share of the torque τ that the
-passive tissue does not carry (τ_p = 0 without it; τ̇ is the rate of τ), and the strength limits |a_k| ≤ 1 (−T₋ ≤ τ ≤ T₊:
-the measured, angle- and velocity-dependent torque limits).
+passive tissue does not carry (τ_p = 0 without it; τ̇ stays the rate of τ), and the strength limits
+|a_k| ≤ 1 (−T₋ ≤ τ_m ≤ T₊: the measured, angle- and velocity-dependent torque limits).
 
 The torque rate τ̇ (the tendon's stretch rate) is the finite difference of the torques at those
 samples: central over consecutive ones, τ̇_k = (τ_{k+1} − τ_{k−1}) / (t_{k+1} − t_{k−1}), and
