@@ -407,4 +407,5 @@ def case_from_dict(data: dict, source: str = "<case>") -> GaitCase:
 
     return GaitCase(settings=settings, motion=motion, name=name, description=description, stature_m=stature,
                        body_mass_kg=mass, limit_set=limit_set, strength=strength, passive=passive,
-                       torque_scale=torque_scale, joint_limit_overrides_deg=overrides, loads=tuple(loads), solver=options, source=source)
+                       torque_scale=torque_scale, joint_limit_overrides_deg=overrides, loads=tuple(loads),
+                       solver=options, source=source)
