@@ -18,6 +18,8 @@ from drake_runner.model.anthropometry import MODELS_DIR
 from drake_runner.model.human import build_human
 from drake_runner.model.passive import PASSIVE_FILE, PassiveMoments, load_passive_moments
 from drake_runner.model.strength import body_dof_names
+from drake_runner.transcription import transcribe
+from test_actuation import _check_binding
 
 H = 1e-6
 STOP_MARGIN_RAD = 0.05       # beyond a stop: the moment is clearly there
@@ -199,3 +201,23 @@ def test_with_passive_tissue_the_activation_has_exact_jacobians(actuation, passi
     samples, weights = with_tissue.stencils[k]
     taud = sum(c * tau[where[int(j)]] for j, c in zip(samples, weights))
     assert np.allclose(with_tissue.actuators.activation(q, qd, tau[where[k]], taud), a, rtol=1e-12, atol=0)
+
+
+def test_the_transcribed_activation_rows_carry_the_tissue_with_exact_jacobians():
+    """The IPOPT program's lifted rows a_k(x_k, τ) − α_k (transcription.py) with passive = "measured": zero at
+    the start (α from the same activation) and exact Jacobians."""
+    settings = RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0, effort="activation",
+                               stance="heel_toe", foot_flat_fraction=0.15, heel_off_fraction=0.5)
+    built = gait("running").build(build_human(strength="measured", passive="measured"), settings)
+    assert built.problem.strength.actuation.actuators.passive is not None
+    ev = built.problem.evaluator
+    x0 = ev.motion.fit(ev.grid.times_s, built.template(ev.grid.times_s)[:, ev.active]).ravel()
+    prog, _ = transcribe(built.problem, "ipopt", x0=x0)
+    z0 = prog.initial_guess()
+    rows = [b for b in prog.generic_constraints() if b.evaluator().get_description().endswith("activation variables")]
+    assert len(rows) == ev.grid.num_samples
+    rng = np.random.default_rng(4)
+    for binding in rows[::4]:
+        z = z0[[prog.FindDecisionVariableIndex(v) for v in binding.variables()]]
+        assert np.allclose(binding.evaluator().Eval(z), 0.0, atol=1e-12)
+        _check_binding(prog, binding, z0, rng)
