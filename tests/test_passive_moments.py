@@ -153,8 +153,9 @@ def _state_at_the_stops(actuation, passive, k, rng):
     return P.ravel(), tau
 
 
-def test_without_passive_tissue_the_activation_is_todays(actuation, rng=np.random.default_rng(1)):
+def test_without_passive_tissue_the_activation_is_todays(actuation):
     """passive = "none": a = τ/T(θ, θ̇, τ, τ̇) and its Jacobian exactly as before the passive moments."""
+    rng = np.random.default_rng(1)
     k = int(actuation.samples[len(actuation.samples) // 2])
     x_k, tau = _state_at_the_stops(actuation, PassiveMoments(load_passive_moments(), body_dof_names()), k, rng)
     a, da_dx, da_dtau = actuation.activation(k, x_k, tau, True)
