@@ -18,7 +18,7 @@ with ONE line naming the file, the field, the value and what is allowed (an ``In
     [model]                            # optional
     limit_set = "anatomical"           # a set of models/limits.toml (running, upper_body, walking, anatomical); default: the gait's
     strength = "measured"              # "measured" (default) | "dynamometry" | "thesis" (Table 7.5, the seeds' cases)
-    passive = "none"                   # "none" (default) | "measured": models/passive_moments.toml
+    passive = "none"                   # "none" (default) | "anderson_pandy": models/passive_moments.toml
     torque_scale = 1.0                 # > 0 … 10, multiplies every torque limit
     [model.joint_limit_overrides_deg]  # joint name or Q number = [lower, upper] in DEGREES
     r_knee_flexion = [10.0, 71.0]

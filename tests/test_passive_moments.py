@@ -112,16 +112,16 @@ def test_a_bad_file_names_its_field(tmp_path, edit, field):
 def test_a_bad_setting_names_the_field_and_the_allowed_values():
     base = {"motion": "running", "settings": {"speed_mps": 3.0}}
     assert case_from_dict(base, "c").passive == "none" and "passive" not in case_from_dict(base, "c").to_dict()["model"]
-    case = case_from_dict({**base, "model": {"passive": "measured"}}, "c")
-    assert case_from_dict(case.to_dict(), "c").passive == "measured"
-    with pytest.raises(InputError, match=r"^c: model.passive = 'yes': allowed values are 'none', 'measured'$"):
+    case = case_from_dict({**base, "model": {"passive": "anderson_pandy"}}, "c")
+    assert case_from_dict(case.to_dict(), "c").passive == "anderson_pandy"
+    with pytest.raises(InputError, match=r"^c: model.passive = 'yes': allowed values are 'none', 'anderson_pandy'$"):
         case_from_dict({**base, "model": {"passive": "yes"}}, "c")
-    with pytest.raises(InputError, match=r"^c: model.passive = 'measured': needs a measured model.strength"):
-        case_from_dict({**base, "model": {"passive": "measured", "strength": "thesis"}}, "c")
-    with pytest.raises(InputError, match=r"^passive = 'on': allowed values are 'none', 'measured'$"):
+    with pytest.raises(InputError, match=r"^c: model.passive = 'anderson_pandy': needs a measured model.strength"):
+        case_from_dict({**base, "model": {"passive": "anderson_pandy", "strength": "thesis"}}, "c")
+    with pytest.raises(InputError, match=r"^passive = 'on': allowed values are 'none', 'anderson_pandy'$"):
         build_human(strength="measured", passive="on")
     assert build_human(strength="measured").actuators.passive is None
-    assert build_human(strength="measured", passive="measured").actuators.passive is not None
+    assert build_human(strength="measured", passive="anderson_pandy").actuators.passive is not None
 
 
 # -- the activation of the generators -------------------------------------------------------------------------
@@ -205,11 +205,11 @@ def test_with_passive_tissue_the_activation_has_exact_jacobians(actuation, passi
 
 
 def test_the_transcribed_activation_rows_carry_the_tissue_with_exact_jacobians():
-    """The IPOPT program's lifted rows a_k(x_k, τ) − α_k (transcription.py) with passive = "measured": zero at
+    """The IPOPT program's lifted rows a_k(x_k, τ) − α_k (transcription.py) with passive = "anderson_pandy": zero at
     the start (α from the same activation) and exact Jacobians."""
     settings = RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0, effort="activation",
                                stance="heel_toe", foot_flat_fraction=0.15, heel_off_fraction=0.5)
-    built = gait("running").build(build_human(strength="measured", passive="measured"), settings)
+    built = gait("running").build(build_human(strength="measured", passive="anderson_pandy"), settings)
     assert built.problem.strength.actuation.actuators.passive is not None
     ev = built.problem.evaluator
     x0 = ev.motion.fit(ev.grid.times_s, built.template(ev.grid.times_s)[:, ev.active]).ravel()

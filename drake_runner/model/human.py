@@ -213,7 +213,7 @@ def build_human(
         ``STRENGTH_SETS`` measured in people (``models/strength_measured.toml``, scaled to this
         subject's mass and stature) acting through the tendons of ``models/tendons.toml``: the
         model's ``actuators``; tau_lower/upper are then their isometric capacity standing.
-    passive: "none" or "measured": the passive joint moments of ``models/passive_moments.toml`` in
+    passive: "none" or "anderson_pandy": the passive joint moments of ``models/passive_moments.toml`` in
         parallel with the actuators (``drake_runner.model.passive``; needs a measured strength set).
     joint_limit_overrides: {"Q39" or "r_knee_flexion": (lower, upper)} in rad, after the limit set.
     with_scene_graph: also create a SceneGraph (for Meshcat); call ``model.build_diagram(meshcat)``.

@@ -25,7 +25,7 @@ from drake_runner.model.anthropometry import MODELS_DIR
 from drake_runner.model.strength import body_dof_names
 
 PASSIVE_FILE = "passive_moments.toml"
-PASSIVE_SETS = ("none", "measured")   # ``[model] passive``: no passive moments, or those of PASSIVE_FILE
+PASSIVE_SETS = ("none", "anderson_pandy")   # ``[model] passive``: no passive moments, or those of PASSIVE_FILE
 _REL_TOL = 1e-3                       # stated parameters are printed to 4 significant digits
 
 
