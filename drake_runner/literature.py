@@ -25,6 +25,17 @@ def read_data_file(path: Path, what: str) -> dict:
         raise InputError(f"{path}: cannot read {what} ({exc})") from exc
 
 
+def read_unscaled_data_file(path: Path, what: str) -> tuple[dict, dict]:
+    """(document, its ``[reference]`` table) of a data file whose values are for the reference subject as
+    they stand (``[reference] scaling = "none"``)."""
+    doc = read_data_file(path, what)
+    ref = doc.get("reference")
+    if not isinstance(ref, dict):
+        raise FieldError("reference", ref, "a [reference] table", source=str(path))
+    text(path, "reference", ref, "scaling", choices=("none",))
+    return doc, ref
+
+
 def _field(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
 

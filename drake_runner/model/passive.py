@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_runner.errors import FieldError, InputError
-from drake_runner.literature import number, read_data_file, tables, text
+from drake_runner.literature import number, read_unscaled_data_file, tables, text
 from drake_runner.model.anthropometry import MODELS_DIR
 from drake_runner.model.strength import body_dof_names
 
@@ -110,11 +110,7 @@ def _row(path: Path, i: int, row: dict, dof_names: tuple[str, ...]) -> PassiveRo
 def load_passive_moments(path: str | Path | None = None) -> list[PassiveRow]:
     """The rows of ``models/passive_moments.toml`` (or ``path``), checked (module docstring)."""
     p = Path(path) if path is not None else MODELS_DIR / PASSIVE_FILE
-    doc = read_data_file(p, "passive joint moment data")
-    ref = doc.get("reference")
-    if not isinstance(ref, dict):
-        raise FieldError("reference", ref, "a [reference] table", source=str(p))
-    text(p, "reference", ref, "scaling", choices=("none",))
+    doc, ref = read_unscaled_data_file(p, "passive joint moment data")
     number(p, "reference", ref, "body_mass_kg", lo=20.0, hi=200.0)
     number(p, "reference", ref, "height_m", lo=1.0, hi=2.3)
     dof_names = body_dof_names()

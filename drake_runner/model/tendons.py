@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from drake_runner.errors import FieldError
-from drake_runner.literature import count, number, pooled_mean, read_data_file, tables, text
+from drake_runner.literature import count, number, pooled_mean, read_unscaled_data_file, tables, text
 from drake_runner.model.anthropometry import MODELS_DIR
 from drake_runner.model.strength import body_dof_names, load_strength
 
@@ -87,11 +87,7 @@ def _strength_exertions() -> dict[str, tuple[tuple[str, ...], str]]:
 def load_tendons(path: str | Path | None = None) -> dict[str, Tendon]:
     """The tendons of ``models/tendons.toml`` (or ``path``), keyed by strength exertion name."""
     p = Path(path) if path is not None else MODELS_DIR / TENDON_FILE
-    doc = read_data_file(p, "tendon data")
-    ref = doc.get("reference")
-    if not isinstance(ref, dict):
-        raise FieldError("reference", ref, "a [reference] table", source=str(p))
-    text(p, "reference", ref, "scaling", choices=("none",))
+    doc, ref = read_unscaled_data_file(p, "tendon data")
     exertions, dof_names = _strength_exertions(), body_dof_names()
     out: dict[str, Tendon] = {}
     for i, row in enumerate(tables(p, "", doc, "tendon")):
