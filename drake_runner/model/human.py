@@ -73,7 +73,6 @@ class HumanModel:
     thesis_index: dict[str, int]  # "Q01".."Q49" -> coordinate index (= 5 + n)
     strength: str = "thesis"      # the strength set: "thesis" (constant limits, Table 7.5) or a measured one
     actuators: JointActuators | None = None   # torque generators of a measured strength set (None: thesis)
-    passive: str = "none"         # the passive joint moments of the actuators: a set of PASSIVE_SETS
     diagram: object | None = None
     _index: dict[str, int] = field(default_factory=dict, repr=False)
 
@@ -314,6 +313,5 @@ def build_human(
         thesis_index=thesis_index,
         strength=strength,
         actuators=actuators,
-        passive=passive,
         _index=index,
     )

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_runner.errors import FieldError, InputError
+from drake_runner.errors import FieldError
 from drake_runner.literature import number, read_unscaled_data_file, tables, text
 from drake_runner.model.anthropometry import MODELS_DIR
 from drake_runner.model.strength import body_dof_names
@@ -153,7 +153,6 @@ class PassiveMoments:
 
 
 def passive_moments(setting: str, dof_names: tuple[str, ...]) -> PassiveMoments | None:
-    """The passive moments of ``[model] passive`` = ``setting`` (one of ``PASSIVE_SETS``): None for "none"."""
-    if setting not in PASSIVE_SETS:
-        raise InputError(f"passive = {setting!r}: allowed values are {', '.join(map(repr, PASSIVE_SETS))}")
+    """The passive moments of ``[model] passive`` = ``setting`` (one of ``PASSIVE_SETS``, checked by
+    ``build_human``): None for "none"."""
     return None if setting == "none" else PassiveMoments(load_passive_moments(), dof_names)
