@@ -198,7 +198,8 @@ def published_comparison(speed_mps: float | None) -> str:
 
 
 def check_transition_cases(walking: GaitCase, running: GaitCase) -> None:
-    """Each case of its gait, with free timing and measured strength (``FieldError``/``InputError``)."""
+    """Each case of its gait, with free timing, measured strength and the activation effort Σ a²
+    (``FieldError``/``InputError``)."""
     for case, gait in ((walking, "walking"), (running, "running")):
         if case.motion != gait:
             raise InputError(f"the {gait} case {case.name!r} has motion = {case.motion!r}; expected {gait!r}")
@@ -208,6 +209,10 @@ def check_transition_cases(walking: GaitCase, running: GaitCase) -> None:
         if case.strength not in CALIBRATIONS:
             raise FieldError("strength", case.strength, f"the {gait} case {case.name!r}: the transition compares "
                              f"activation efforts (strength one of {', '.join(CALIBRATIONS)})")
+        if case.settings.effort not in ("auto", "activation") or case.settings.activation_exponent != 2.0:
+            raise FieldError("effort", case.settings.effort, f"the {gait} case {case.name!r} (activation_exponent "
+                             f"{case.settings.activation_exponent:g}): the transition compares the activation effort "
+                             "Σ a² both problems minimise (effort = \"auto\" or \"activation\", exponent 2)")
 
 
 def _from_nearest_end(speeds_mps, case_speed_mps: float) -> list[float]:

@@ -158,6 +158,35 @@ def test_the_plain_effort_equals_the_lifted_one(which, name, request):
         assert g[i] == pytest.approx(fd, rel=1e-4, abs=1e-6 * abs(f))
 
 
+def test_the_peak_normalised_effort_prices_torque_by_the_joints_peak_strength(measured):
+    """effort = "peak_normalized": Σ_k w_k Σ_j (τ_j/T_peak,j)² over the body DOFs, T_peak the DOF's
+    largest isometric capacity over its angle range (the stronger sign), recomputed here from the
+    capacity surface on a fine angle grid; the strength limits stay the full surfaces."""
+    settings = RunningSettings(speed_mps=3.0, num_control_points=7, points_per_interval=0, effort="peak_normalized",
+                               stance="heel_toe", foot_flat_fraction=0.15, heel_off_fraction=0.5)
+    built = gait("running").build(measured, settings)
+    act = built.problem.strength.actuation
+    lo, hi = measured.q_lower[6:], measured.q_upper[6:]
+    angles = np.linspace(lo, hi, 400)
+    zero = np.zeros_like(angles)
+    cap = measured.actuators.capacity(angles, zero, zero, zero)
+    peak = np.maximum(cap.upper, -cap.lower).max(axis=0)
+    assert act.peak_capacity_Nm == pytest.approx(peak, rel=0.02)      # 41 angles against 400
+    j = measured.actuators.dof_names.index("r_knee_flexion")
+    assert act.peak_capacity_Nm[j] > 2.0 * -measured.actuators.capacity(*(np.zeros(act.actuators.num_dofs),) * 4).lower[j]
+    ev = built.problem.evaluator
+    x = ev.motion.fit(ev.grid.times_s, built.template(ev.grid.times_s)[:, ev.active]).ravel()
+    effort = next(g for g in built.problem.goals if g.name == "torque_squared")
+    tau = act.torques(x)
+    expected = sum(w * float(np.sum((tau[k] / act.peak_capacity_Nm) ** 2))
+                   for k, w in enumerate(ev.grid.weights_s) if w > 0.0)
+    assert effort.value_and_gradient(ev, x, False)[0] == pytest.approx(expected, rel=1e-9)
+    assert not any(g.name.startswith("activation") for g in built.problem.goals)
+    assert built.problem.strength is not None                            # the surfaces still bound τ
+    with pytest.raises(FieldError, match="effort = 'peak_normalized': needs measured joint strength"):
+        gait("running").build(build_human(), RunningSettings(speed_mps=3.0, effort="peak_normalized"))
+
+
 def test_strength_limits_report_the_needed_scale(built):
     ev = built.problem.evaluator
     x = ev.motion.fit(ev.grid.times_s, built.template(ev.grid.times_s)[:, ev.active]).ravel()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from drake_runner.results.output_checks import TOLERANCES, output_checks
+from drake_runner.results.output_checks import output_checks
 from drake_runner.validation.write import validate_solution
 from conftest import assert_stride_obeys_newton_and_the_impulse_balance
 
@@ -22,7 +22,8 @@ pytestmark = pytest.mark.slow   # a real cold start (tests/conftest.py)
 # −0.5, +1.7, +1.6; the measures inside but within 0.2 SD of the ±2 SD edge — braking +1.83, swing
 # knee flexion −1.91, ankle plantar-flexion moment −1.84, trunk lean +1.99 — are left out: they may
 # cross it on another machine. 2026-12-24: the pelvic obliquity range +0.30 and the COM's lateral
-# excursion −0.82 added.)
+# excursion −0.82 added. 2026-12-25, the strength held at the output samples too: −0.5, +0.0, +1.7, +1.4, +0.1,
+# −0.8.)
 VALIDATED = ("peak_vertical_grf_bw", "peak_mediolateral_grf_bw", "ankle_dorsiflexion_peak_stance_deg",
              "peak_knee_extension_moment_Nm_kg", "pelvic_obliquity_range_deg", "com_mediolateral_excursion_m")
 
@@ -39,17 +40,14 @@ def test_stride_obeys_newton_and_the_impulse_balance(run_3_0):
 
 
 def test_pushing_ground_friction_and_strength_at_every_output_sample(run_3_0):
-    """Exact where the formulation imposes them: the flight wrench and the ZMP at every 250 Hz
-    output sample (the case's ``sample_at_output``), the rest at the grid; at the output samples
-    between the grid's the ground still only pushes and stays in the friction cone. The strength
-    between grid samples is reported (docs/human_likeness.md) and bounded here by what the grid's
-    interpolation gives."""
+    """Issue 15 item 3 on the saved 250 Hz samples: the flight wrench, the ZMP and the strength are
+    imposed at every output sample (the case's ``sample_at_output``); between the grid's samples the
+    ground still only pushes and stays in the friction cone without being imposed there. Every
+    check within ``output_checks.TOLERANCES``."""
     study, solution = run_3_0
+    assert set(study.case.settings.sample_at_output) == {"flight_wrench", "zmp", "strength"}
     checks = output_checks(study, solution)
-    assert checks.pull_bw <= 1e-3 and checks.friction_excess_bw <= 1e-3
-    assert checks.flight_wrench_bw <= TOLERANCES["flight_wrench_bw"]                 # 2026-12-21: 0.0086 BW
-    assert checks.zmp_moment_outside_bw_m <= TOLERANCES["zmp_moment_outside_bw_m"]   # 6.2e-4 BW·m
-    assert checks.strength_excess < 0.25           # 0.127
+    assert not checks.failures(), checks          # 2026-12-25: flight 0.0083 BW, ZMP 6.0e-4 BW·m, strength −0.001
 
 
 def test_published_runners_on_the_stated_measures(run_3_0):

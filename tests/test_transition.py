@@ -86,6 +86,9 @@ def test_the_cases_must_choose_their_timing_and_have_activations():
     with pytest.raises(FieldError, match="strength"):
         check_transition_cases(walk, case_from_dict({**run.to_dict(), "model": {**run.to_dict()["model"],
                                                                                 "strength": "thesis"}}))
+    for other in ({"effort": "peak_normalized"}, {"activation_exponent": 3.0}):   # not the effort compared
+        with pytest.raises(FieldError, match="the transition compares the activation effort"):
+            check_transition_cases(walk, run.with_settings(**other))
 
 
 def test_the_files_are_written_and_not_overwritten(tmp_path):

@@ -45,14 +45,13 @@ def rate_stencils(times_s: np.ndarray, breaks: set[int]) -> list[tuple[np.ndarra
     return out
 
 
-def torque_box(actuators, q_lower: np.ndarray, q_upper: np.ndarray) -> np.ndarray:
-    """A bound for each body DOF's torque that its strength limits lie inside with room to spare:
-    ± ``BOX_FACTOR`` × its largest isometric capacity over [q_lower, q_upper] (N·m). It keeps an
-    iterate's torques, hence its tendon stretch, where the strength surfaces are defined."""
+def peak_isometric_capacity(actuators, q_lower: np.ndarray, q_upper: np.ndarray) -> np.ndarray:
+    """Each body DOF's largest isometric capacity over [q_lower, q_upper], the stronger torque sign
+    (N·m): the DOF's strength at its strongest angle, independent of the motion."""
     angles = np.linspace(q_lower, q_upper, BOX_ANGLES)
     zero = np.zeros_like(angles)
     cap = actuators.capacity(angles, zero, zero, zero)
-    return BOX_FACTOR * np.maximum(cap.upper, -cap.lower).max(axis=0)
+    return np.maximum(cap.upper, -cap.lower).max(axis=0)
 
 
 @dataclass
@@ -65,7 +64,14 @@ class Actuation:
     evaluator: GridEvaluator
     samples: np.ndarray
     stencils: dict[int, tuple[np.ndarray, np.ndarray]]   # grid sample → (grid samples j, weights c)
-    torque_box_Nm: np.ndarray            # per body DOF: its torque variable's bound (``torque_box``)
+    peak_capacity_Nm: np.ndarray         # per body DOF: ``peak_isometric_capacity`` over its angle range
+
+    @property
+    def torque_box_Nm(self) -> np.ndarray:
+        """Per body DOF, the bound of its torque variable that its strength limits lie inside with room
+        to spare: ± ``BOX_FACTOR`` × its peak isometric capacity (N·m). It keeps an iterate's torques,
+        hence its tendon stretch, where the strength surfaces are defined."""
+        return BOX_FACTOR * self.peak_capacity_Nm
 
     def __post_init__(self):
         ev = self.evaluator
@@ -80,13 +86,14 @@ class Actuation:
            q_upper: np.ndarray) -> "Actuation":
         """The generators at the grid's ``samples`` (a strike sample among them a break of the rate
         stencils); ``q_lower``, ``q_upper``: the body DOFs' angle limits (rad), which size the
-        torque box."""
+        torque box and the peak capacities."""
         samples = np.asarray(samples, dtype=int)
         position = {int(k): i for i, k in enumerate(samples)}
         breaks = {position[int(k)] for k in strike_samples if int(k) in position}
         stencils = {int(k): (samples[j], c) for k, (j, c)
                     in zip(samples, rate_stencils(evaluator.grid.times_s[samples], breaks))}
-        return Actuation(actuators, evaluator, samples, stencils, torque_box(actuators, q_lower, q_upper))
+        return Actuation(actuators, evaluator, samples, stencils,
+                         peak_isometric_capacity(actuators, q_lower, q_upper))
 
     def window(self, k: int) -> np.ndarray:
         """The grid samples whose torques sample k's activation reads: k and its stencil, sorted."""
