@@ -173,7 +173,8 @@ def test_the_peak_normalised_effort_prices_torque_by_the_joints_peak_strength(me
     peak = np.maximum(cap.upper, -cap.lower).max(axis=0)
     assert act.peak_capacity_Nm == pytest.approx(peak, rel=0.02)      # 41 angles against 400
     j = measured.actuators.dof_names.index("r_knee_flexion")
-    assert act.peak_capacity_Nm[j] > 2.0 * -measured.actuators.capacity(*(np.zeros(act.actuators.num_dofs),) * 4).lower[j]
+    standing = measured.actuators.capacity(*(np.zeros(measured.actuators.num_dofs),) * 4)
+    assert act.peak_capacity_Nm[j] > 2.0 * -standing.lower[j]          # the knee extensors: 248 against 36 N·m
     ev = built.problem.evaluator
     x = ev.motion.fit(ev.grid.times_s, built.template(ev.grid.times_s)[:, ev.active]).ravel()
     effort = next(g for g in built.problem.goals if g.name == "torque_squared")

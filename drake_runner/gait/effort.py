@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_runner.constraints.actuation import NUM_BASE
 from drake_runner.costs.activation import ActivationEffort
 from drake_runner.costs.effort import TorqueEffort
 from drake_runner.errors import FieldError
 from drake_runner.gait.spec import GaitContext
+from drake_runner.model.human import NUM_BASE
 
 EFFORTS = ("auto", "torque_squared", "normalized", "peak_normalized", "activation")
 
@@ -35,7 +35,7 @@ def effort_goal(ctx: GaitContext, effort: str, weight: float, seed_effort: str, 
     if effort == "activation":
         return ActivationEffort(ctx.actuation, weight, exponent)
     model = ctx.model
-    body = np.arange(model.num_positions) >= 6
+    body = np.arange(model.num_positions) >= NUM_BASE
     if effort == "peak_normalized":
         return TorqueEffort(np.r_[np.zeros(NUM_BASE), 1.0 / ctx.actuation.peak_capacity_Nm], weight)
     if effort == "normalized":
