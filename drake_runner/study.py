@@ -29,6 +29,8 @@ FIT_SAMPLES_PER_CONTROL_POINT = 10
 # hence the cadence and the step length at the speed, and the contact and flight times with it; the
 # duty factor stays the nominal one.
 TIME_SCALE_CHOOSES = ("step_time_s", "step_length_m", "cadence_steps_per_min", "contact_time_s", "flight_time_s")
+# The last stage of a ``grid_first`` cold start: the whole problem, the output samples' rows included.
+OUTPUT_STAGE = "at the output samples"
 WARM_START_RATE_HZ = 4000.0   # resampling of a warm-start solution: linear interpolation error ~1e-7 rad
 
 
@@ -132,6 +134,8 @@ class GaitStudy:
         start far from feasible (a straight stride laid on a circle: SNOPT converged from one start and
         failed from another 1e-8 away, IPOPT converged from both)."""
         options = dataclasses.replace(self.case.solver, verbose=progress, stages=self.planned_stages(x0))
+        if x0 is None and options.stages and self.grid_first:
+            return self._solve_grid_first(options, progress)
         warm_up, x_start, start = self.start(x0, progress, bool(options.stages))
         if x0 is not None and options.stages:
             # By default a warm start is polished by SNOPT's active-set SQP, which exploits a nearby
@@ -141,6 +145,31 @@ class GaitStudy:
             options = dataclasses.replace(options, solver="ipopt" if self.problem.strength is not None else warm_solver)
         result = self.solve_from(warm_up, x_start, options)
         return self.solution(result.x, result=result, start=start)
+
+    @property
+    def grid_first(self) -> bool:
+        """Whether a cold start solves at the grid first: the case holds the strength at the output
+        samples too (``sample_at_output`` names "strength"), whose activations and torque rates
+        change with the samples; the output rows are then imposed last, from the grid's optimum, as
+        the strength limits are imposed after the relaxed stage (imposed from the start, the 1.3 m/s
+        walk settles in an optimum 50 % higher: docs/human_likeness.md)."""
+        return "strength" in getattr(self.case.settings, "sample_at_output", ())
+
+    def at_grid(self) -> "GaitStudy":
+        """This study's case with every family at the grid only (``sample_at_output`` empty): the
+        same control points, so its solution starts this one."""
+        return GaitStudy(self.case.with_settings(sample_at_output=[]))
+
+    def _solve_grid_first(self, options: SolveOptions, progress: bool) -> GaitSolution:
+        """The cold start of a ``grid_first`` case: the case at its grid (its own stages), then this
+        problem with IPOPT from that point, one stage labelled ``OUTPUT_STAGE``."""
+        grid = self.at_grid()
+        warm_up, x_start, _ = grid.start(None, progress, True)
+        first = grid.solve_from(warm_up, x_start, dataclasses.replace(options, stages=grid.planned_stages()))
+        final = dataclasses.replace(options, stages=("optimal",), solver="ipopt", label=OUTPUT_STAGE)
+        result = self.solve_from(first, first.x, final)
+        return self.solution(result.x, result=result,
+                             start="cold (kinematic template, kinematic warm-up, then at the grid)")
 
     def solution(self, x: np.ndarray, result=None, start: str = "given x") -> GaitSolution:
         """The ``GaitSolution`` at x of this study's problem. With free timing it is the solution of

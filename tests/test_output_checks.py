@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from drake_runner.case import case_from_dict
-from drake_runner.results.output_checks import TOLERANCES, OutputChecks, output_checks
+from drake_runner.gait.schedule import phase_index
+from drake_runner.results.output_checks import TOLERANCES, OutputChecks, _strike_samples, _within, output_checks
 from drake_runner.study import GaitStudy
 
 
@@ -41,3 +42,18 @@ def test_failures_compare_each_check_with_its_tolerance():
     assert ok.failures() == {}
     bad = OutputChecks(10, 0.02, 0.01, 0.0, 0.0, 0.05)
     assert bad.failures() == {"flight_wrench_bw": 0.02, "pull_bw": 0.01, "strength_excess": 0.05}
+
+
+def test_the_strike_at_the_first_sample_is_seen_from_the_last(template):
+    """The stride starts with the right heel's strike: its first two samples and its last (the same
+    instant of the next stride) are skipped for the strength, as the samples around the left's
+    strike in mid-stride are."""
+    study, solution = template
+    spec = study.gait.spec
+    t = np.asarray(solution.t_s)
+    T = spec.boundaries_s()[-1]
+    phases = [spec.phases[phase_index(spec.boundaries_s(), _within(tk, T))] for tk in t]
+    strikes = _strike_samples(t, phases)
+    n, mid = len(t), int(np.argmin(np.abs(t - T)))
+    assert {0, 1, n - 1} <= strikes and {mid - 1, mid, mid + 1} <= strikes
+    assert len(strikes) == 7

@@ -16,17 +16,17 @@ from drake_runner.dynamics.grid_evaluator import GridEvaluator
 from drake_runner.errors import InputError
 from drake_runner.gait.spec import OUTPUT_FAMILIES
 from drake_runner.motion.grid import TimeGrid, output_times
-from drake_runner.study import GaitStudy
+from drake_runner.study import OUTPUT_STAGE, GaitStudy
 from drake_runner.transcription import transcribe
 
 FAMILY_GROUPS = {"flight_wrench": "zero ground wrench in flight", "zmp": "ZMP in support region",
                  "friction_cone": "unilateral contact and friction cone"}
 
 
-def _study(at_output, strength="measured") -> GaitStudy:
+def _study(at_output, strength="measured", solver=None) -> GaitStudy:
     return GaitStudy(case_from_dict({"motion": "running", "name": "output samples", "settings": {
         "speed_mps": 3.0, "num_control_points": 7, "points_per_interval": 0, "sample_at_output": list(at_output)},
-        "model": {"strength": strength}, "solver": {"stages": []}}, "t.toml"))
+        "model": {"strength": strength}, "solver": solver or {"stages": []}}, "t.toml"))
 
 
 @pytest.fixture(scope="module")
@@ -149,3 +149,27 @@ def test_the_program_with_output_samples_is_finite_at_the_cold_start(studies):
     for b in list(prog.GetAllConstraints()) + list(prog.GetAllCosts()):
         value = b.evaluator().Eval(z[prog.FindDecisionVariableIndices(b.variables())])
         assert np.all(np.isfinite(value)), b.evaluator().get_description()
+
+
+def test_the_grid_is_a_same_variable_problem_without_output_rows(studies):
+    """``at_grid``: the case with ``sample_at_output`` emptied — the same control points, no row at an
+    output sample; only a case holding the strength there starts from it (``grid_first``)."""
+    study = studies[OUTPUT_FAMILIES]
+    grid = study.at_grid()
+    assert study.grid_first and not grid.grid_first and not studies[("zmp",)].grid_first
+    assert grid.problem.num_variables == study.problem.num_variables
+    assert not grid.problem.evaluator.grid.output_samples.size
+    np.testing.assert_array_equal(grid.initial_guess(), study.initial_guess())
+
+
+def test_a_grid_first_cold_start_solves_at_the_grid_then_at_the_output_samples():
+    """The cold start of a case with the strength at the output samples: the kinematic warm-up and
+    the grid's own stages, then one IPOPT stage of the whole problem (a few iterations each here: the
+    order and the hand-over are tested, not the optimum)."""
+    few = {"name": "ipopt", "stages": ["optimal"], "max_iterations": 2}
+    solution = _study(OUTPUT_FAMILIES, solver=few).solve(progress=False)
+    stages = solution.summary.stages
+    assert [s.stage for s in stages] == ["kinematic warm-up", "relaxed", "optimal", OUTPUT_STAGE]
+    assert stages[-1].solver == "ipopt" and solution.summary.start.endswith("then at the grid)")
+    direct = _study(("zmp",), solver=few).solve(progress=False)
+    assert [s.stage for s in direct.summary.stages] == ["kinematic warm-up", "relaxed", "optimal"]

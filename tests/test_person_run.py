@@ -12,6 +12,7 @@ from __future__ import annotations
 import pytest
 
 from drake_runner.results.output_checks import output_checks
+from drake_runner.study import OUTPUT_STAGE
 from drake_runner.validation.write import validate_solution
 from conftest import assert_stride_obeys_newton_and_the_impulse_balance
 
@@ -31,7 +32,7 @@ def test_converged_from_cold_start_at_measured_strength(run_3_0):
     study, solution = run_3_0
     assert solution.converged, solution.summary.violations
     assert study.model.actuators is not None and study.case.strength == "measured"
-    assert [s.stage for s in solution.summary.stages][-2:] == ["relaxed", "optimal"]
+    assert [s.stage for s in solution.summary.stages][-3:] == ["relaxed", "optimal", OUTPUT_STAGE]
 
 
 def test_stride_obeys_newton_and_the_impulse_balance(run_3_0):

@@ -39,7 +39,7 @@ def add_parser(subparsers) -> None:
 
 def run(args) -> int:
     from drake_runner.case import load_case
-    from drake_runner.study import GaitStudy
+    from drake_runner.study import OUTPUT_STAGE, GaitStudy
     from drake_runner.results.solution import GaitSolution, check_target
 
     case = load_case(args.case)
@@ -50,7 +50,7 @@ def run(args) -> int:
     study = GaitStudy(case)
     stages = study.planned_stages(warm)
     if stages and warm is None:
-        stages = ("kinematic warm-up",) + stages
+        stages = ("kinematic warm-up",) + stages + ((OUTPUT_STAGE,) if study.grid_first else ())
     print(f"solving {case.name}: {s.speed_mps:g} m/s, {len(case.loads)} external load(s), "
           f"{s.num_control_points} control points per DOF, solver {case.solver.solver} "
           f"(stages: {', '.join(stages) or 'none'})", file=sys.stderr, flush=True)
