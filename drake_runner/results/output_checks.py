@@ -21,7 +21,7 @@ from drake_runner.results.physics_checks import distance_outside_polygon_m
 # What "within tolerance" means at an output sample, in body weights (BW), BW·m or as a fraction of
 # the strength; issue 15: no ground force without a foot in support beyond 0.01 BW. The strength's
 # 0.2 %: the central-difference velocities misread the spline's at its knots, where the accelerations
-# jump — `run_4.0`, whose optimiser holds |a| ≤ 1 at every output sample, reads 1.0014 there.
+# jump — `run_4.0`, whose optimiser holds |a| ≤ 1 at every output sample, reads 1.0011 there.
 TOLERANCES = {"flight_wrench_bw": 0.01, "pull_bw": 1e-3, "friction_excess_bw": 1e-3,
               "zmp_moment_outside_bw_m": 2e-3, "strength_excess": 2e-3}
 
